@@ -1,0 +1,82 @@
+//! The one error type of `tiptoe-core`.
+//!
+//! Errors are for bad input (a model file with a typo, a pole in the right half-plane, a configuration in
+//! which the balance model does not exist). Numerical *outcomes* of a run (a fall, a saturated actuator)
+//! are data, reported by the simulator, never errors.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in `tiptoe-core`, with the cause and where it is.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A model file could not be read from disk.
+    #[error("{path}: cannot read the model file: {reason}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        reason: String,
+    },
+    /// A model file is not valid TOML / JSON, or has a field of the wrong type.
+    #[error("{source_name}: {location}{reason}")]
+    Syntax {
+        /// The file (or "<string>").
+        source_name: String,
+        /// "body 2 (\"flywheel\"): " or "" for the top level.
+        location: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A model file parses but describes an invalid robot.
+    #[error("{source_name}: body {index} ({body:?}): field `{field}`: {reason}")]
+    InvalidBody {
+        /// The file (or "<string>").
+        source_name: String,
+        /// 1-based position of the body in the file (= its joint number).
+        index: usize,
+        /// The body's name.
+        body: String,
+        /// The offending field.
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A model that is invalid as a whole (no body on the ground, a bad gravity value, ...).
+    #[error("{source_name}: {reason}")]
+    InvalidModel {
+        /// The file (or "<string>").
+        source_name: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A state vector of the wrong length or with a non-finite entry.
+    #[error("{what}: {reason}")]
+    InvalidState {
+        /// Which vector (`q`, `qd`, `tau`, ...).
+        what: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The balance model does not exist in this configuration (D = 0, c_y <= 0, ...).
+    #[error("balance model undefined: {reason}")]
+    Unbalanceable {
+        /// Why, in physical terms.
+        reason: String,
+    },
+    /// A controller design request that cannot be met (wrong number of poles, unstable poles, ...).
+    #[error("controller design: {reason}")]
+    Design {
+        /// Why.
+        reason: String,
+    },
+    /// A command or filter specification that is inconsistent (overlapping segments, non-finite values, ...).
+    #[error("command: {reason}")]
+    Command {
+        /// Why.
+        reason: String,
+    },
+}
+
+/// `Result` with [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;

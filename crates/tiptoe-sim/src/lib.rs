@@ -1,0 +1,5 @@
+//! # tiptoe-sim
+//!
+//! The simulator (our own adaptive Dormand-Prince integrator), servo, sensor and actuator models,
+//! scenarios, metrics, CSV/JSON output and plots.
+#![warn(missing_docs)]
