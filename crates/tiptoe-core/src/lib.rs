@@ -3,7 +3,53 @@
 //! Planar rigid-body dynamics in Featherstone's planar vectors, the balance model of R. Featherstone,
 //! "A Simple Model of Balancing in the Plane and a Simple Preview Balance Controller" (IJRR 2017), the
 //! four-term balance controller designed by pole placement, and the reverse-time (acausal) preview filter.
+//!
+//! The shape follows Pinocchio: an immutable, validated [`Model`], a preallocated [`Workspace`] made from
+//! it, and algorithms as free functions that write into the workspace and allocate nothing:
+//!
+//! ```
+//! use tiptoe_core::{Model, Workspace, h_and_c, Balance, BalanceMotion};
+//! let model = Model::from_toml_str(r#"
+//! [[body]]
+//! name = "stick"
+//! parent = "ground"
+//! joint = "revolute"
+//! mass = 1.0
+//! com = [0.0, 0.5]
+//! [[body]]
+//! name = "flywheel"
+//! parent = "stick"
+//! joint = "revolute"
+//! at = [0.0, 1.0]
+//! mass = 1.0
+//! inertia = 0.25
+//! "#, "flywheel.toml")?;
+//! let mut ws = Workspace::new(&model);
+//! h_and_c(&model, &mut ws, &[0.0, 0.0], &[0.0, 0.0]);
+//! let motion = BalanceMotion::default_for(&model)?;
+//! let mut b = Balance::new(motion.n3());
+//! b.update(&model, &ws, &motion, &[0.0, 0.0])?;
+//! assert!((b.Y1 - 4.0).abs() < 1e-12 && (b.Tc - 0.319275).abs() < 1e-6);
+//! # Ok::<(), tiptoe_core::Error>(())
+//! ```
 #![warn(missing_docs)]
 
+pub mod balance;
+pub mod crba;
 pub mod error;
+pub mod fd;
+pub mod kinematics;
+pub mod model;
+pub mod model_file;
+pub mod rnea;
+pub mod spatial;
+pub mod workspace;
+
+pub use balance::{balanced_q1, Balance, BalanceMotion};
+pub use crba::crba;
 pub use error::{Error, Result};
+pub use fd::forward_dynamics;
+pub use kinematics::{position_kinematics, summary, velocity_kinematics, Summary};
+pub use model::{BodySpec, Joint, Model};
+pub use rnea::{h_and_c, rnea};
+pub use workspace::Workspace;

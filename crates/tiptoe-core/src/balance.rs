@@ -1,0 +1,266 @@
+//! The balance model (paper §3 and §6): from the joint-space inertia matrix, the two gains Y1 and Y2 of
+//! the plant `ẏ2 = Y1 L + Y2 L̈ - Y3 ẏ3` (Eqs 11-13, 45-47), the toppling time constant Tc (Eqs 17-20),
+//! the linear velocity gain Gv (Eq 24) and the angular velocity gain (§5.5).
+//!
+//! ## The balance motion
+//! The user chooses which motion of the actuated joints balances the robot (§6) as a **direction** W in the
+//! space of q2..qn: moving y2 at unit speed with y3 still moves q2..qn at velocity W. The y3 motions are the
+//! unit motions of the other actuated joints: all of q2..qn except the first joint with a non-zero weight in
+//! W (the *pivot*). These directions are the columns of G (q̇_a = G ẏ), and y = G⁻¹ q_a: y2 = q_p / W_p and
+//! y3_j = q_j - W_j y2. For the triple pendulum with W = (1, -1) that gives y2 = q2 and y3 = q2 + q3.
+//! D, Y1, Y2 and Gv(y2) depend on W alone, and Gv is linear in W.
+#![allow(non_snake_case)]
+
+use crate::kinematics::support_point;
+use crate::model::Model;
+use crate::workspace::Workspace;
+use crate::{Error, Result};
+use serde::Serialize;
+
+/// The balance coordinate y2 as a direction W over q2..qn, and the y3 coordinates it leaves (see module
+/// docs). Defines the matrix G of Eq 50.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BalanceMotion {
+    /// W: joint velocities q̇2..q̇n per unit ẏ2.
+    pub W: Vec<f64>,
+    /// Index into q2..qn (0-based) of the first joint with non-zero weight.
+    pub pivot: usize,
+    /// Joint numbers (2..=n) of the y3 coordinates, in order.
+    pub y3_joints: Vec<usize>,
+}
+
+impl BalanceMotion {
+    /// A balance motion over q2..qn. `W` must have n-1 finite entries, not all zero.
+    pub fn new(model: &Model, W: &[f64]) -> Result<BalanceMotion> {
+        let n = model.dof();
+        if n < 2 {
+            return Err(Error::Unbalanceable {
+                reason: format!("the model {:?} has no actuated joint (only joint 1): nothing can balance it", model.name),
+            });
+        }
+        if W.len() != n - 1 {
+            return Err(Error::InvalidState {
+                what: "balance motion W (--y2)".into(),
+                reason: format!("has {} weights; the robot has {} actuated joints (q2..q{n})", W.len(), n - 1),
+            });
+        }
+        if W.iter().any(|w| !w.is_finite()) {
+            return Err(Error::InvalidState {
+                what: "balance motion W (--y2)".into(),
+                reason: "weights must be finite".into(),
+            });
+        }
+        let pivot = W.iter().position(|&w| w != 0.0).ok_or_else(|| Error::InvalidState {
+            what: "balance motion W (--y2)".into(),
+            reason: "all weights are zero: the motion moves nothing".into(),
+        })?;
+        let y3_joints = (0..n - 1).filter(|&k| k != pivot).map(|k| k + 2).collect();
+        Ok(BalanceMotion { W: W.to_vec(), pivot, y3_joints })
+    }
+
+    /// The default: y2 = q2, y3 = (q3, ..., qn).
+    pub fn default_for(model: &Model) -> Result<BalanceMotion> {
+        let mut w = vec![0.0; model.dof().saturating_sub(1)];
+        if let Some(first) = w.first_mut() {
+            *first = 1.0;
+        }
+        BalanceMotion::new(model, &w)
+    }
+
+    /// Number of y3 coordinates (n - 2).
+    pub fn n3(&self) -> usize {
+        self.y3_joints.len()
+    }
+
+    /// y = G⁻¹ q_a: `y[0]` = y2, `y[1..]` = y3, from the actuated joint values `qa` = q2..qn.
+    pub fn y_from_qa(&self, qa: &[f64], y: &mut [f64]) {
+        let y2 = qa[self.pivot] / self.W[self.pivot];
+        y[0] = y2;
+        for (k, &j) in self.y3_joints.iter().enumerate() {
+            y[k + 1] = qa[j - 2] - self.W[j - 2] * y2;
+        }
+    }
+
+    /// q_a = G y, the inverse of [`BalanceMotion::y_from_qa`]; works for velocities and accelerations too.
+    pub fn qa_from_y(&self, y: &[f64], qa: &mut [f64]) {
+        for (k, w) in self.W.iter().enumerate() {
+            qa[k] = w * y[0];
+        }
+        for (k, &j) in self.y3_joints.iter().enumerate() {
+            qa[j - 2] += y[k + 1];
+        }
+    }
+}
+
+/// The balance model at one state. Entries `H0y`/`H1y` are rows 0 and 1 of H in y-coordinates (Eq 41).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Balance {
+    /// Total mass m (kg).
+    pub m: f64,
+    /// Gravity g (m/s²).
+    pub g: f64,
+    /// CoM x relative to the support point (m).
+    pub cx: f64,
+    /// CoM y relative to the support point (m).
+    pub cy: f64,
+    /// Angular momentum about the support point (kg m²/s), Eq 42.
+    pub L: f64,
+    /// L̇ = -m g c_x (Eq 3), N m.
+    pub Ld: f64,
+    /// L̈ = -g p_0 (Eq 43), N m/s.
+    pub Ldd: f64,
+    /// H_01 = -m c_y (kg m).
+    pub H01: f64,
+    /// H_11 = I, the inertia about the support point (kg m²).
+    pub H11: f64,
+    /// H_02 in y-coordinates: Σ_k H_0k W_k.
+    pub H02: f64,
+    /// H_12 in y-coordinates: Σ_k H_1k W_k.
+    pub H12: f64,
+    /// H_03 (one entry per y3 coordinate).
+    pub H03: Vec<f64>,
+    /// H_13 (one entry per y3 coordinate).
+    pub H13: Vec<f64>,
+    /// D = H12 H01 - H11 H02 (Eq 13).
+    pub D: f64,
+    /// Y1 = H01 / D (Eq 12), 1/(kg m²) per rad.
+    pub Y1: f64,
+    /// Y2 = H11 / (g D) (Eq 12).
+    pub Y2: f64,
+    /// E = H13 H01 - H11 H03 (Eq 47).
+    pub E: Vec<f64>,
+    /// Y3 = E / D (Eq 46).
+    pub Y3: Vec<f64>,
+    /// Natural time constant of toppling, Tc² = -H11/(g H01) = I/(m g c_y) (Eqs 17, 19), s.
+    pub Tc: f64,
+    /// Linear velocity gain Gv = Δċ_x/Δẏ2 = -D/(m H11) (Eq 24), m/rad.
+    pub Gv: f64,
+    /// Angular velocity gain: change of the CoM's angular velocity about the support per change of ẏ2,
+    /// both caused by an impulse on y2 with y3 held (§5.5; Δq̇1/Δq̇2 = -1/6 for the flywheel).
+    pub angular_velocity_gain: f64,
+}
+
+/// Relative size below which D counts as zero: D is a difference of two products, each computed with
+/// relative error ~ε, so |D| ≤ 1000 ε (|H12 H01| + |H11 H02|) is indistinguishable from rounding.
+const D_ZERO: f64 = 1000.0 * f64::EPSILON;
+
+impl Balance {
+    /// Storage for a balance motion with `n3` y3 coordinates (allocates once; [`Balance::update`] does not).
+    pub fn new(n3: usize) -> Balance {
+        Balance {
+            H03: vec![0.0; n3],
+            H13: vec![0.0; n3],
+            E: vec![0.0; n3],
+            Y3: vec![0.0; n3],
+            ..Default::default()
+        }
+    }
+
+    /// Compute the balance model from `ws.H` (after `crba` or `h_and_c` at q) and the joint velocities.
+    /// Errors where the model does not exist: D = 0 (the motion does not move the CoM, so balancing is
+    /// physically impossible, §3.2) or c_y ≤ 0 (Tc is not real: the robot is not above its support).
+    /// The fields are filled as far as they are defined even when an error is returned.
+    pub fn update(&mut self, model: &Model, ws: &Workspace, motion: &BalanceMotion, qd: &[f64]) -> Result<()> {
+        let H = &ws.H;
+        let n = model.dof();
+        let g = model.gravity;
+        let m = ws.IC[0].m;
+        let sp = support_point(model);
+        self.m = m;
+        self.g = g;
+        self.cx = ws.IC[0].h[0] / m - sp[0];
+        self.cy = ws.IC[0].h[1] / m - sp[1];
+        let (mut L, mut p0) = (0.0, 0.0);
+        for j in 1..=n {
+            L += H[(1, j)] * qd[j - 1];
+            p0 += H[(0, j)] * qd[j - 1];
+        }
+        self.L = L;
+        self.Ld = -m * g * self.cx;
+        self.Ldd = -g * p0;
+        self.H01 = H[(0, 1)];
+        self.H11 = H[(1, 1)];
+        let (mut H02, mut H12) = (0.0, 0.0);
+        for (k, w) in motion.W.iter().enumerate() {
+            H02 += H[(0, k + 2)] * w;
+            H12 += H[(1, k + 2)] * w;
+        }
+        self.H02 = H02;
+        self.H12 = H12;
+        let D = H12 * self.H01 - self.H11 * H02;
+        self.D = D;
+        for (k, &j) in motion.y3_joints.iter().enumerate() {
+            self.H03[k] = H[(0, j)];
+            self.H13[k] = H[(1, j)];
+            self.E[k] = self.H13[k] * self.H01 - self.H11 * self.H03[k];
+        }
+        self.Gv = -D / (m * self.H11);
+        self.angular_velocity_gain = self.angular_gain(ws, motion);
+        let scale = (H12 * self.H01).abs() + (self.H11 * H02).abs();
+        if !(D.abs() > D_ZERO * scale) {
+            self.Y1 = f64::NAN;
+            self.Y2 = f64::NAN;
+            self.Tc = f64::NAN;
+            return Err(Error::Unbalanceable {
+                reason: format!(
+                    "D = {D:.3e} is zero within rounding: the balance motion W = {:?} does not move the CoM horizontally (velocity gain Gv = 0), so the robot cannot balance in this configuration",
+                    motion.W
+                ),
+            });
+        }
+        self.Y1 = self.H01 / D;
+        self.Y2 = self.H11 / (g * D);
+        for k in 0..self.E.len() {
+            self.Y3[k] = self.E[k] / D;
+        }
+        let tc2 = -self.H11 / (g * self.H01);
+        if !(self.cy > 0.0 && tc2 > 0.0) {
+            self.Tc = f64::NAN;
+            return Err(Error::Unbalanceable {
+                reason: format!(
+                    "c_y = {:.4} m ≤ 0: the CoM is not above the support point, so Tc is not real (Tc² = I/(m g c_y) = {tc2:.4} s²)",
+                    self.cy
+                ),
+            });
+        }
+        self.Tc = tc2.sqrt();
+        Ok(())
+    }
+
+    fn angular_gain(&self, ws: &Workspace, motion: &BalanceMotion) -> f64 {
+        // impulse on y2 with joint 0 and y3 held: row 1 of Eq 22 gives Δq̇1 = -H12/H11 per unit Δẏ2.
+        let dq1 = -self.H12 / self.H11;
+        let mut px = ws.F[1].0[1] * dq1;
+        let mut py = ws.F[1].0[2] * dq1;
+        for (k, w) in motion.W.iter().enumerate() {
+            px += ws.F[k + 2].0[1] * w;
+            py += ws.F[k + 2].0[2] * w;
+        }
+        let (cxd, cyd) = (px / self.m, py / self.m);
+        let r2 = self.cx * self.cx + self.cy * self.cy;
+        (self.cx * cyd - self.cy * cxd) / r2
+    }
+}
+
+/// The q1 that puts the CoM straight above the support point (c_x = 0, c_y > 0) for the given q2..qn.
+/// Joint 1 turns the whole robot about the support point, so with c = (c_x, c_y) at q1 = 0 the answer is
+/// atan2(c_x, c_y). `q[0]` is ignored.
+pub fn balanced_q1(model: &Model, ws: &mut Workspace, q: &[f64]) -> Result<f64> {
+    let mut q0 = q.to_vec();
+    q0[0] = 0.0;
+    crate::kinematics::position_kinematics(model, ws, &q0);
+    let (mut mx, mut my, mut m) = (0.0, 0.0, 0.0);
+    for i in 1..=model.dof() {
+        mx += ws.I[i].h[0];
+        my += ws.I[i].h[1];
+        m += ws.I[i].m;
+    }
+    let sp = support_point(model);
+    let (cx, cy) = (mx / m - sp[0], my / m - sp[1]);
+    if cx.hypot(cy) <= 1e-12 {
+        return Err(Error::Unbalanceable {
+            reason: "the CoM is at the support point: every q1 balances, none is unstable-upright".into(),
+        });
+    }
+    Ok(cx.atan2(cy))
+}

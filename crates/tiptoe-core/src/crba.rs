@@ -1,0 +1,43 @@
+//! The composite-rigid-body algorithm (book §6.2, Table 6.2), in world coordinates:
+//!
+//! `I^c_i = I_i + Σ_{children j} I^c_j`,  `H_ii = s_iᵀ I^c_i s_i`,  `H_ij = H_ji = s_jᵀ I^c_i s_i` for every
+//! ancestor j of i, and 0 otherwise.
+//!
+//! In world coordinates the composite inertias are plain sums and each off-diagonal entry is one
+//! independent dot product, so the O(n·depth) part has no serial chain of coordinate transforms.
+#![allow(non_snake_case)]
+
+use crate::kinematics::position_kinematics;
+use crate::model::Model;
+use crate::workspace::Workspace;
+use nalgebra::DMatrix;
+
+/// The joint-space inertia matrix H (Eq 8 / Eq 41), (n+1)×(n+1) with joint 0 first, into `ws.H`.
+pub fn crba<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64]) -> &'w DMatrix<f64> {
+    position_kinematics(model, ws, q);
+    composite_inertia(model, ws);
+    &ws.H
+}
+
+/// The CRBA proper, after [`position_kinematics`].
+pub fn composite_inertia(model: &Model, ws: &mut Workspace) {
+    let n = model.dof();
+    ws.IC.copy_from_slice(&ws.I);
+    for i in (1..=n).rev() {
+        let ic = ws.IC[i];
+        ws.IC[model.parent[i]] += ic;
+    }
+    ws.H.fill(0.0);
+    for i in (0..=n).rev() {
+        let F = ws.IC[i].mul_motion(ws.S[i]);
+        ws.F[i] = F;
+        ws.H[(i, i)] = ws.S[i].dot(F);
+        let mut j = i;
+        while j != 0 {
+            j = model.parent[j];
+            let hij = ws.S[j].dot(F);
+            ws.H[(i, j)] = hij;
+            ws.H[(j, i)] = hij;
+        }
+    }
+}

@@ -1,0 +1,66 @@
+//! Forward dynamics of the robot standing on its support point: joint 0 is held (q̈0 = 0, the foot neither
+//! slips nor lifts), so q̈1..q̈n solve `H' q̈ = τ - C'` where H', C' drop joint 0's row and column.
+//! H' is symmetric positive definite (book §6.1); we factor it with an in-place Cholesky decomposition
+//! into the workspace, which allocates nothing (book §6.4 gives the sparsity-exploiting LTL variant;
+//! for the sizes of balancing robots the dense factorisation is simplest and fast enough).
+
+use crate::model::Model;
+use crate::rnea::h_and_c;
+use crate::workspace::Workspace;
+use crate::{Error, Result};
+
+/// q̈1..q̈n for joint forces `tau` (τ1..τn; τ1 is normally 0, the passive joint), into `ws.qdd`.
+/// Also leaves H and C of this state in the workspace.
+pub fn forward_dynamics<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<&'w [f64]> {
+    h_and_c(model, ws, q, qd);
+    let n = model.dof();
+    for i in 0..n {
+        ws.qdd[i] = tau[i] - ws.C[i + 1];
+        for j in 0..=i {
+            ws.chol[(i, j)] = ws.H[(i + 1, j + 1)];
+        }
+    }
+    cholesky_solve_in_place(&mut ws.chol, ws.qdd.as_mut_slice())?;
+    Ok(ws.qdd.as_slice())
+}
+
+/// Factor the lower triangle of `a` (overwritten by L with A = L Lᵀ) and solve A x = b in place.
+fn cholesky_solve_in_place(a: &mut nalgebra::DMatrix<f64>, b: &mut [f64]) -> Result<()> {
+    let n = b.len();
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= a[(j, k)] * a[(j, k)];
+        }
+        if !(d > 0.0) {
+            return Err(Error::InvalidState {
+                what: "H".into(),
+                reason: format!("the inertia matrix is not positive definite at joint {} (a massless body with a free joint?)", j + 1),
+            });
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        for i in j + 1..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = s / d;
+        }
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= a[(i, k)] * b[k];
+        }
+        b[i] = s / a[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= a[(k, i)] * b[k];
+        }
+        b[i] = s / a[(i, i)];
+    }
+    Ok(())
+}

@@ -1,0 +1,111 @@
+//! Forward kinematics in world coordinates, and the whole-robot quantities the balance model uses:
+//! total mass, CoM relative to the support point, its velocity, the angular momentum L about the support
+//! point, linear momentum, kinetic and potential energy.
+#![allow(non_snake_case)]
+
+use crate::model::{Joint, Model};
+use crate::spatial::{rotate, Force, Inertia, Motion};
+use crate::workspace::Workspace;
+use serde::Serialize;
+
+/// Body poses, joint axes `s_i` and body inertias, all in world coordinates, for q = (q1..qn); q0 = 0.
+///
+/// Body i's joint frame is the parent's frame moved by `at_i` and turned by `angle_i`. A revolute joint at
+/// world point p has axis `s = [1, p_y, -p_x]`; a prismatic joint along the unit world direction d has
+/// `s = [0, d_x, d_y]` (book §2.16).
+pub fn position_kinematics(model: &Model, ws: &mut Workspace, q: &[f64]) {
+    ws.cs[0] = (1.0, 0.0);
+    ws.origin[0] = [0.0, 0.0];
+    ws.S[0] = Motion([0.0, 1.0, 0.0]);
+    ws.I[0] = Inertia::default();
+    for i in 1..=model.dof() {
+        let p = model.parent[i];
+        let (cp, sp) = ws.cs[p];
+        let op = ws.origin[p];
+        let at = rotate(cp, sp, model.at[i]);
+        let pj = [op[0] + at[0], op[1] + at[1]];
+        let (ca, sa) = model.angle_cs[i];
+        // joint frame orientation: parent's rotated by the fixed joint angle
+        let (cj, sj) = (cp * ca - sp * sa, sp * ca + cp * sa);
+        let qi = q[i - 1];
+        let ((c, s), o, axis) = match model.joint[i] {
+            Joint::Revolute => {
+                let (sq, cq) = qi.sin_cos();
+                ((cj * cq - sj * sq, sj * cq + cj * sq), pj, Motion([1.0, pj[1], -pj[0]]))
+            }
+            Joint::PrismaticX => ((cj, sj), [pj[0] + qi * cj, pj[1] + qi * sj], Motion([0.0, cj, sj])),
+            Joint::PrismaticY => ((cj, sj), [pj[0] - qi * sj, pj[1] + qi * cj], Motion([0.0, -sj, cj])),
+        };
+        ws.cs[i] = (c, s);
+        ws.origin[i] = o;
+        ws.S[i] = axis;
+        let c_b = rotate(c, s, model.com[i]);
+        ws.I[i] = Inertia::from_com(model.mass[i], [o[0] + c_b[0], o[1] + c_b[1]], model.inertia[i]);
+    }
+}
+
+/// Body velocities `v_i = v_λ(i) + s_i q̇_i` (world coordinates); call after [`position_kinematics`].
+pub fn velocity_kinematics(model: &Model, ws: &mut Workspace, qd: &[f64]) {
+    ws.v[0] = Motion::ZERO;
+    for i in 1..=model.dof() {
+        ws.v[i] = ws.v[model.parent[i]] + ws.S[i] * qd[i - 1];
+    }
+}
+
+/// World position of a point given in body i's frame; call after [`position_kinematics`].
+pub fn point_world(ws: &Workspace, i: usize, p: [f64; 2]) -> [f64; 2] {
+    let (c, s) = ws.cs[i];
+    let r = rotate(c, s, p);
+    [ws.origin[i][0] + r[0], ws.origin[i][1] + r[1]]
+}
+
+/// Whole-robot quantities at one state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Summary {
+    /// Total mass m (kg).
+    pub mass: f64,
+    /// CoM position `[c_x, c_y]` relative to the support point (m).
+    pub com: [f64; 2],
+    /// CoM velocity `[ċ_x, ċ_y]` (m/s).
+    pub com_velocity: [f64; 2],
+    /// Angular momentum about the support point, counter-clockwise (kg m²/s); Eq 6: L = p_1.
+    pub L: f64,
+    /// Linear momentum `[p_x, p_y]` (kg m/s); `p_x = p_0` of Eq 9.
+    pub linear_momentum: [f64; 2],
+    /// Kinetic energy (J).
+    pub kinetic_energy: f64,
+    /// Potential energy `m g c_y` relative to the support point's height (J).
+    pub potential_energy: f64,
+}
+
+/// The position of the support point (joint 1) in world coordinates: `at` of the body on the ground.
+pub fn support_point(model: &Model) -> [f64; 2] {
+    model.at[1]
+}
+
+/// Mass, CoM, momenta and energies; call after [`position_kinematics`] and [`velocity_kinematics`].
+pub fn summary(model: &Model, ws: &Workspace) -> Summary {
+    let mut total = Inertia::default();
+    let mut h = Force::default();
+    let mut ke = 0.0;
+    for i in 1..=model.dof() {
+        let hi = ws.I[i].mul_motion(ws.v[i]);
+        ke += 0.5 * ws.v[i].dot(hi);
+        h += hi;
+        total += ws.I[i];
+    }
+    let m = total.m;
+    let sp = support_point(model);
+    let com = [total.h[0] / m - sp[0], total.h[1] / m - sp[1]];
+    // h is the momentum about the world origin; about the support point the moment shifts by r × p.
+    let L = h.0[0] - (sp[0] * h.0[2] - sp[1] * h.0[1]);
+    Summary {
+        mass: m,
+        com,
+        com_velocity: [h.0[1] / m, h.0[2] / m],
+        L,
+        linear_momentum: [h.0[1], h.0[2]],
+        kinetic_energy: ke,
+        potential_energy: m * model.gravity * com[1],
+    }
+}

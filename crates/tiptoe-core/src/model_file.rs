@@ -1,0 +1,293 @@
+//! Robot model files: TOML, or the same schema in JSON.
+//!
+//! ```toml
+//! name = "flywheel on a stick"
+//! gravity = 9.81            # m/s^2 along -y (optional, default 9.81)
+//!
+//! [[body]]
+//! name = "stick"
+//! parent = "ground"         # the one body on the support point: passive joint 1
+//! joint = "revolute"        # "revolute" | "prismatic-x" | "prismatic-y"
+//! at = [0.0, 0.0]           # joint position in the parent's frame at q = 0 (m), default [0, 0]
+//! angle = 0.0               # joint frame rotation relative to the parent's frame (rad), default 0
+//! mass = 1.0                # kg
+//! com = [0.0, 0.5]          # CoM in this body's frame (m), default [0, 0]
+//! inertia = 0.0             # about the CoM (kg m^2), default 0
+//! tip = [0.0, 1.0]          # optional: far end of the link, for drawing and ground contact
+//! ```
+//!
+//! Every key is checked by hand (rather than by a serde derive) so that each error names the file, the body
+//! and the field, and suggests the key that was probably meant.
+
+use crate::model::{BodySpec, Joint, Model};
+use crate::{Error, Result};
+use serde_json::Value;
+use std::path::Path;
+
+const TOP_KEYS: &[&str] = &["name", "gravity", "body", "description"];
+const BODY_KEYS: &[&str] = &["name", "parent", "joint", "at", "angle", "mass", "com", "inertia", "tip"];
+
+impl Model {
+    /// Read a model file (`.json` is read as JSON, anything else as TOML).
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Model> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        let source = path.display().to_string();
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+            Model::from_json_str(&text, &source)
+        } else {
+            Model::from_toml_str(&text, &source)
+        }
+    }
+
+    /// Parse a TOML model; `source` names it in errors.
+    pub fn from_toml_str(text: &str, source: &str) -> Result<Model> {
+        let value: toml::Value = toml::from_str(text).map_err(|e| Error::Syntax {
+            source_name: source.to_string(),
+            location: String::new(),
+            reason: format!("not valid TOML: {}", e.to_string().trim_end()),
+        })?;
+        let json = serde_json::to_value(value).map_err(|e| Error::Syntax {
+            source_name: source.to_string(),
+            location: String::new(),
+            reason: e.to_string(),
+        })?;
+        from_value(&json, source)
+    }
+
+    /// Parse a JSON model; `source` names it in errors.
+    pub fn from_json_str(text: &str, source: &str) -> Result<Model> {
+        let json: Value = serde_json::from_str(text).map_err(|e| Error::Syntax {
+            source_name: source.to_string(),
+            location: String::new(),
+            reason: format!("not valid JSON: {e}"),
+        })?;
+        from_value(&json, source)
+    }
+}
+
+/// Levenshtein distance, for "did you mean" hints.
+fn distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(row[j + 1] + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+fn unknown_key(key: &str, allowed: &[&str]) -> String {
+    let best = allowed.iter().min_by_key(|k| distance(key, k));
+    match best {
+        Some(b) if distance(key, b) <= 2 => format!("unknown key `{key}` (did you mean `{b}`?)"),
+        _ => format!("unknown key `{key}`; the keys are: {}", allowed.join(", ")),
+    }
+}
+
+fn from_value(v: &Value, source: &str) -> Result<Model> {
+    let syntax = |location: String, reason: String| Error::Syntax {
+        source_name: source.to_string(),
+        location,
+        reason,
+    };
+    let top = v
+        .as_object()
+        .ok_or_else(|| syntax(String::new(), "the model must be a table of keys".into()))?;
+    for k in top.keys() {
+        if !TOP_KEYS.contains(&k.as_str()) {
+            return Err(syntax(String::new(), unknown_key(k, TOP_KEYS)));
+        }
+    }
+    let name = match top.get("name") {
+        None => Path::new(source)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "robot".into()),
+        Some(Value::String(s)) => s.clone(),
+        Some(other) => return Err(syntax(String::new(), format!("`name` must be a string, got {other}"))),
+    };
+    let gravity = match top.get("gravity") {
+        None => 9.81,
+        Some(g) => number(g).ok_or_else(|| syntax(String::new(), format!("`gravity` must be a number, got {g}")))?,
+    };
+    let bodies = match top.get("body") {
+        Some(Value::Array(a)) => a,
+        None => return Err(syntax(String::new(), "no bodies: add [[body]] tables".into())),
+        Some(_) => return Err(syntax(String::new(), "`body` must be an array of tables ([[body]])".into())),
+    };
+    let mut specs = Vec::with_capacity(bodies.len());
+    for (k, b) in bodies.iter().enumerate() {
+        specs.push(body_spec(b, k + 1, source)?);
+    }
+    Model::new(&name, gravity, &specs, source)
+}
+
+/// A number, accepting TOML integers; NaN and infinities are caught later by `Model::new` (TOML can spell
+/// them), JSON cannot produce them.
+fn number(v: &Value) -> Option<f64> {
+    v.as_f64()
+}
+
+fn body_spec(v: &Value, index: usize, source: &str) -> Result<BodySpec> {
+    let obj = v.as_object();
+    let name = obj
+        .and_then(|o| o.get("name"))
+        .and_then(|n| n.as_str())
+        .unwrap_or("")
+        .to_string();
+    let bad = |field: &str, reason: String| Error::InvalidBody {
+        source_name: source.to_string(),
+        index,
+        body: name.clone(),
+        field: field.to_string(),
+        reason,
+    };
+    let obj = obj.ok_or_else(|| bad("", "each body must be a table".into()))?;
+    for k in obj.keys() {
+        if !BODY_KEYS.contains(&k.as_str()) {
+            return Err(bad(k, unknown_key(k, BODY_KEYS)));
+        }
+    }
+    let string = |field: &str| -> Result<String> {
+        match obj.get(field) {
+            Some(Value::String(s)) => Ok(s.clone()),
+            Some(other) => Err(bad(field, format!("must be a string, got {other}"))),
+            None => Err(bad(field, "is required".into())),
+        }
+    };
+    let scalar = |field: &str, default: Option<f64>| -> Result<f64> {
+        match obj.get(field) {
+            None => default.ok_or_else(|| bad(field, "is required".into())),
+            Some(x) => number(x).ok_or_else(|| bad(field, format!("must be a number, got {x}"))),
+        }
+    };
+    let pair = |field: &str| -> Result<Option<[f64; 2]>> {
+        match obj.get(field) {
+            None => Ok(None),
+            Some(Value::Array(a)) if a.len() == 2 => {
+                let x = number(&a[0]).ok_or_else(|| bad(field, format!("x must be a number, got {}", a[0])))?;
+                let y = number(&a[1]).ok_or_else(|| bad(field, format!("y must be a number, got {}", a[1])))?;
+                Ok(Some([x, y]))
+            }
+            Some(other) => Err(bad(field, format!("must be a pair [x, y] of numbers, got {other}"))),
+        }
+    };
+    let name_s = string("name")?;
+    let parent = string("parent")?;
+    let joint_s = string("joint")?;
+    let joint = Joint::from_name(&joint_s).ok_or_else(|| {
+        bad(
+            "joint",
+            format!("unknown joint type {joint_s:?}; the types are \"revolute\", \"prismatic-x\", \"prismatic-y\""),
+        )
+    })?;
+    Ok(BodySpec {
+        name: name_s,
+        parent,
+        joint,
+        at: pair("at")?.unwrap_or([0.0, 0.0]),
+        angle: scalar("angle", Some(0.0))?,
+        mass: scalar("mass", None)?,
+        com: pair("com")?.unwrap_or([0.0, 0.0]),
+        inertia: scalar("inertia", Some(0.0))?,
+        tip: pair("tip")?,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+name = "flywheel on a stick"
+[[body]]
+name = "stick"
+parent = "ground"
+joint = "revolute"
+mass = 1.0
+com = [0.0, 0.5]
+[[body]]
+name = "flywheel"
+parent = "stick"
+joint = "revolute"
+at = [0.0, 1.0]
+mass = 1.0
+inertia = 0.25
+"#;
+
+    fn err(text: &str) -> String {
+        Model::from_toml_str(text, "robot.toml").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn good_file_parses_in_toml_and_json() {
+        let m = Model::from_toml_str(GOOD, "robot.toml").unwrap();
+        assert_eq!(m.dof(), 2);
+        assert_eq!(m.parent[2], 1);
+        let json = serde_json::to_string(&serde_json::to_value(toml::from_str::<toml::Value>(GOOD).unwrap()).unwrap()).unwrap();
+        let mj = Model::from_json_str(&json, "robot.json").unwrap();
+        assert_eq!(mj.mass, m.mass);
+        assert_eq!(mj.at, m.at);
+    }
+
+    #[test]
+    fn each_mistake_is_named() {
+        let cases: &[(&str, &str, &[&str])] = &[
+            ("mass = 1.0\ninertia = 0.25", "mass = -1.0\ninertia = 0.25", &["robot.toml", "body 2", "flywheel", "mass", "-1"]),
+            ("inertia = 0.25", "inertia = -0.25", &["body 2", "inertia"]),
+            ("inertia = 0.25", "inertia = nan", &["body 2", "inertia", "finite"]),
+            ("inertia = 0.25", "inertai = 0.25", &["body 2", "inertai", "did you mean `inertia`"]),
+            ("parent = \"stick\"", "parent = \"stik\"", &["body 2", "parent", "unknown parent"]),
+            ("parent = \"stick\"", "parent = \"ground\"", &["body 2", "second body on the ground"]),
+            ("joint = \"revolute\"\nat", "joint = \"hinge\"\nat", &["body 2", "joint", "unknown joint type \"hinge\""]),
+            ("mass = 1.0\ninertia", "mass = \"heavy\"\ninertia", &["body 2", "mass", "must be a number"]),
+            ("name = \"flywheel on", "nam = \"flywheel on", &["robot.toml", "unknown key `nam`"]),
+        ];
+        for (from, to, needles) in cases {
+            assert!(GOOD.contains(from), "{from}");
+            let msg = err(&GOOD.replacen(from, to, 1));
+            for n in *needles {
+                assert!(msg.contains(n), "message {msg:?} lacks {n:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn parent_after_child_and_syntax_errors() {
+        let text = r#"
+[[body]]
+name = "a"
+parent = "ground"
+joint = "revolute"
+mass = 1
+[[body]]
+name = "b"
+parent = "c"
+joint = "revolute"
+mass = 1
+[[body]]
+name = "c"
+parent = "a"
+joint = "revolute"
+mass = 1
+"#;
+        let msg = err(text);
+        assert!(msg.contains("comes after this body"), "{msg}");
+        assert!(msg.contains("body 2"), "{msg}");
+        let msg = err("[[body]\nname = ");
+        assert!(msg.contains("robot.toml") && msg.contains("not valid TOML"), "{msg}");
+        let msg = Model::from_json_str("{\"body\": [{\"name\": 3}]}", "r.json").unwrap_err().to_string();
+        assert!(msg.contains("r.json") && msg.contains("name"), "{msg}");
+        let e = Model::from_file("/nonexistent/robot.toml").unwrap_err().to_string();
+        assert!(e.contains("/nonexistent/robot.toml"), "{e}");
+    }
+}

@@ -1,0 +1,94 @@
+//! The balance model against the paper's stated values (ERRATA.md lists the checked ones) and against
+//! closed forms.
+#![allow(non_snake_case)]
+
+use tiptoe_core::{balanced_q1, h_and_c, Balance, BalanceMotion, Error, Model, Workspace};
+
+fn model(f: &str) -> Model {
+    Model::from_file(format!("{}/../../models/{f}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+fn balance_at(m: &Model, q: &[f64], W: &[f64]) -> Result<Balance, Error> {
+    let mut ws = Workspace::new(m);
+    let qd = vec![0.0; m.dof()];
+    h_and_c(m, &mut ws, q, &qd);
+    let motion = BalanceMotion::new(m, W)?;
+    let mut b = Balance::new(motion.n3());
+    b.update(m, &ws, &motion, &qd)?;
+    Ok(b)
+}
+
+#[test]
+fn flywheel_values_of_section_5() {
+    let m = model("flywheel.toml");
+    for q1 in [0.0, 0.1, -0.2, 0.5] {
+        let b = balance_at(&m, &[q1, 0.3], &[1.0]).unwrap();
+        // §5: Y1 = 4, Y2 = -0.407747/cos q1, Gv = cos(q1)/8, Tc = 1/sqrt(g cos q1); exact algebra, so only
+        // rounding (~1e-15) separates us from the closed forms, and the paper's 6 digits from both.
+        let c = q1.cos();
+        assert!((b.Y1 - 4.0).abs() < 1e-12, "Y1 {}", b.Y1);
+        assert!((b.Y2 * c - (-1.5 / (9.81 * 0.375))).abs() < 1e-12);
+        assert!((b.Y2 * c + 0.407747).abs() < 5e-7, "Y2 {}", b.Y2);
+        assert!((b.Gv - c / 8.0).abs() < 1e-12);
+        assert!((b.Tc - 1.0 / (9.81 * c).sqrt()).abs() < 1e-12);
+        if q1 == 0.0 {
+            assert!((b.Tc - 0.319275).abs() < 5e-7, "Tc {}", b.Tc);
+            assert!((b.angular_velocity_gain + 1.0 / 6.0).abs() < 1e-12, "{}", b.angular_velocity_gain);
+        }
+        // Eq 20 and Eq 25 tie the gains to Tc and Gv
+        assert!((b.Tc * b.Tc + b.Y2 / b.Y1).abs() < 1e-12);
+        assert!((b.Y1 - 1.0 / (b.m * b.g * b.Tc * b.Tc * b.Gv)).abs() < 1e-10);
+        assert!((b.Y2 + 1.0 / (b.m * b.g * b.Gv)).abs() < 1e-12);
+        assert!(b.Y3.is_empty());
+    }
+}
+
+#[test]
+fn table1_robot_tc_at_its_initial_configuration() {
+    let m = model("double-pendulum.toml");
+    let mut ws = Workspace::new(&m);
+    let q2 = -std::f64::consts::FRAC_PI_2;
+    let q1 = balanced_q1(&m, &mut ws, &[0.0, q2]).unwrap();
+    let b = balance_at(&m, &[q1, q2], &[1.0]).unwrap();
+    assert!(b.cx.abs() < 1e-14, "balanced: cx = {}", b.cx);
+    // the paper quotes 3 digits (0.213 s); ERRATA's independent check gives 0.2130
+    assert!((b.Tc - 0.2130).abs() < 5e-5, "Tc {}", b.Tc);
+}
+
+#[test]
+fn triple_pendulum_tc_and_the_y2_redefinition() {
+    let m = model("triple-pendulum.toml");
+    let b = balance_at(&m, &[0.0, 0.0, 0.0], &[1.0, 0.0]).unwrap();
+    assert!((b.Tc - 0.2327).abs() < 5e-5, "Tc {}", b.Tc);
+    // Gv is linear in the direction W: Gv(q2 - q3) = Gv(q2) - Gv(q3) (§6.1), at any configuration
+    let q = [0.1, 0.4, 1.2];
+    let g2 = balance_at(&m, &q, &[1.0, 0.0]).unwrap().Gv;
+    let g3 = balance_at(&m, &q, &[0.0, 1.0]).unwrap().Gv;
+    let g23 = balance_at(&m, &q, &[1.0, -1.0]).unwrap().Gv;
+    assert!((g23 - (g2 - g3)).abs() < 1e-14);
+    // y-coordinates for W = (1, -1): y2 = q2, y3 = q2 + q3
+    let motion = BalanceMotion::new(&m, &[1.0, -1.0]).unwrap();
+    let mut y = [0.0; 2];
+    motion.y_from_qa(&[0.4, 1.2], &mut y);
+    assert_eq!(y, [0.4, 1.6]);
+    let mut qa = [0.0; 2];
+    motion.qa_from_y(&y, &mut qa);
+    assert!((qa[0] - 0.4).abs() < 1e-15 && (qa[1] - 1.2).abs() < 1e-15);
+}
+
+#[test]
+fn ill_posed_balance_is_an_error_not_nan() {
+    let m = model("triple-pendulum.toml");
+    // a CoM below the support: c_y < 0, Tc imaginary
+    let e = balance_at(&m, &[3.0, 0.0, 0.0], &[1.0, 0.0]).unwrap_err().to_string();
+    assert!(e.contains("c_y") && e.contains("Tc is not real"), "{e}");
+    // a motion that does not move the CoM: a massless-tip wheel spinning about its own CoM
+    let text = "[[body]]\nname='s'\nparent='ground'\njoint='revolute'\nmass=1\ncom=[0,0.5]\n[[body]]\nname='w'\nparent='s'\njoint='revolute'\nat=[0,0.5]\nmass=0\ninertia=0\n";
+    let m2 = Model::from_toml_str(text, "<t>").unwrap();
+    let e = balance_at(&m2, &[0.0, 0.0], &[1.0]).unwrap_err().to_string();
+    assert!(e.contains("D =") && e.contains("cannot balance"), "{e}");
+    let e = balance_at(&m, &[0.0; 3], &[0.0, 0.0]).unwrap_err().to_string();
+    assert!(e.contains("all weights are zero"), "{e}");
+    let e = balance_at(&m, &[0.0; 3], &[1.0]).unwrap_err().to_string();
+    assert!(e.contains("2 actuated joints"), "{e}");
+}
