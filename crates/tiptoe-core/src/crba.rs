@@ -20,24 +20,40 @@ pub fn crba<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64]) -> &'w DMatrix<
 }
 
 /// The CRBA proper, after [`position_kinematics`].
+///
+/// Entries of H for pairs of joints on different branches are structurally zero: they are zero in a
+/// fresh [`Workspace`] and never written, so H is not cleared here.
 pub fn composite_inertia(model: &Model, ws: &mut Workspace) {
     let n = model.dof();
+    let nb = n + 1;
     ws.IC.copy_from_slice(&ws.I);
     for i in (1..=n).rev() {
         let ic = ws.IC[i];
         ws.IC[model.parent[i]] += ic;
     }
-    ws.H.fill(0.0);
+    let h = ws.H.as_mut_slice(); // column-major: H[(r, c)] = h[r + c nb]
+    let chain = model.is_chain();
     for i in (0..=n).rev() {
         let F = ws.IC[i].mul_motion(ws.S[i]);
         ws.F[i] = F;
-        ws.H[(i, i)] = ws.S[i].dot(F);
-        let mut j = i;
-        while j != 0 {
-            j = model.parent[j];
-            let hij = ws.S[j].dot(F);
-            ws.H[(i, j)] = hij;
-            ws.H[(j, i)] = hij;
+        h[i + i * nb] = ws.S[i].dot(F);
+        if chain {
+            // the ancestors of i are 0..i: column i above the diagonal is contiguous
+            let col = &mut h[i * nb..i * nb + i];
+            for (hij, s) in col.iter_mut().zip(&ws.S[..i]) {
+                *hij = s.dot(F);
+            }
+            for j in 0..i {
+                h[i + j * nb] = h[j + i * nb];
+            }
+        } else {
+            let mut j = i;
+            while j != 0 {
+                j = model.parent[j];
+                let hij = ws.S[j].dot(F);
+                h[j + i * nb] = hij;
+                h[i + j * nb] = hij;
+            }
         }
     }
 }

@@ -117,6 +117,7 @@ pub struct Model {
     pub tip: Vec<[f64; 2]>,
     /// Body names; `names[0]` is `"joint 0 (fictitious)"`.
     pub names: Vec<String>,
+    chain: bool,
 }
 
 impl Model {
@@ -148,6 +149,7 @@ impl Model {
             inertia: vec![0.0; n + 1],
             tip: vec![[0.0; 2]; n + 1],
             names: Vec::with_capacity(n + 1),
+            chain: false,
         };
         m.names.push("joint 0 (fictitious)".to_string());
         let mut on_ground: Option<usize> = None;
@@ -238,6 +240,7 @@ impl Model {
                 Some(_) => "the body on the ground must be the first body in the file".to_string(),
             }));
         }
+        m.chain = (1..=n).all(|i| m.parent[i] == i - 1);
         if m.total_mass() <= 0.0 {
             return Err(model_err("the total mass is zero".into()));
         }
@@ -248,6 +251,12 @@ impl Model {
     #[inline]
     pub fn dof(&self) -> usize {
         self.parent.len() - 1
+    }
+
+    /// Whether the tree is an unbranched chain (parent of i is i - 1), which the CRBA exploits.
+    #[inline]
+    pub fn is_chain(&self) -> bool {
+        self.chain
     }
 
     /// Total mass m (kg).
