@@ -1,0 +1,1047 @@
+//! Figures in the style of the paper's: a declarative [`Figure`] of vertically stacked
+//! [`Panel`]s sharing the time axis, each with labelled curves and a legend, rendered to PNG and
+//! SVG by [`render`].
+//!
+//! The paper's figures give times in s and angles in rad, label every curve, highlight the
+//! saturated portions of a torque curve in pink (Fig 11) and stack panels (a)-(e) over one time
+//! axis (Fig 14). A [`Series`] carries an optional per-point `highlight` mask for the pink
+//! portions; a [`Panel`] an optional title such as `"(a)"`.
+//!
+//! ```no_run
+//! use tiptoe_sim::plot::{render, Figure, Panel, Series};
+//! let t: Vec<f64> = (0..=200).map(|i| i as f64 * 0.01).collect();
+//! let q: Vec<f64> = t.iter().map(|t| t.sin()).collect();
+//! let fig = Figure::new(
+//!     "Tracking",
+//!     vec![Panel::new("time (s)", "angle (rad)").with_series(Series::new("q1", t, q))],
+//! );
+//! render(&fig, "fig.png".as_ref(), "fig.svg".as_ref())?;
+//! # Ok::<(), tiptoe_sim::plot::PlotError>(())
+//! ```
+//!
+//! # Fonts
+//!
+//! Text is drawn by plotters' `ab_glyph` backend with DejaVu Sans, taken as bytes from the
+//! [`dejavu`](https://crates.io/crates/dejavu) crate (crate code MIT/Apache-2.0; the font under
+//! the Bitstream Vera / DejaVu licence, which allows use, embedding and redistribution). It is
+//! registered once under the family name `"sans-serif"`; no system font is looked up and nothing
+//! is downloaded at run time. SVG output names the family `sans-serif` and leaves the text as
+//! text, so a viewer uses its own sans-serif face.
+//!
+//! # Robustness
+//!
+//! NaN and infinite values break a curve; empty series, constant data and degenerate ranges are
+//! drawn without panicking. Points outside the panel's range are clipped, segment by segment.
+//! Inconsistent input (x and y of different lengths, a mask of the wrong length, an unusable
+//! figure size) is reported as a [`PlotError`] before any file is touched.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::prelude::{
+    BitMapBackend, ChartBuilder, Circle, DashedLineSeries, DrawingArea, DrawingBackend,
+    EmptyElement, IntoDrawingArea, LineSeries, PathElement, RGBColor, Rectangle, SVGBackend,
+    SeriesLabelPosition, ShapeStyle,
+};
+use plotters::style::{Color as _, FontStyle, TRANSPARENT, WHITE};
+use serde::{Deserialize, Serialize};
+
+use crate::output;
+
+/// Family name under which the embedded font is registered (plotters' default family).
+const FONT_FAMILY: &str = "sans-serif";
+/// Largest accepted figure side in pixels (the PNG buffer is width × height × 3 bytes).
+const MAX_SIDE: u32 = 16_384;
+/// Smallest figure width, and smallest height per panel, that leaves room for axes and text.
+const MIN_WIDTH: u32 = 200;
+/// See [`MIN_WIDTH`].
+const MIN_PANEL_HEIGHT: u32 = 90;
+/// Space for the figure title.
+const TITLE_HEIGHT: u32 = 34;
+/// Fraction of the data's extent added above and below an automatic y range.
+const Y_MARGIN: f64 = 0.06;
+
+/// Sizes of the text, in pixels.
+const TITLE_FONT: u32 = 20;
+const CAPTION_FONT: u32 = 16;
+const TICK_FONT: u32 = 14;
+const AXIS_FONT: u32 = 15;
+const LEGEND_FONT: u32 = 14;
+
+/// Line widths, in pixels.
+const LINE_WIDTH: u32 = 2;
+const HIGHLIGHT_WIDTH: u32 = 9;
+
+/// The pink of the paper's Fig 11 highlights.
+const HIGHLIGHT_PINK: RGBColor = RGBColor(255, 170, 205);
+
+/// Default curve colours, taken in order: blue, red, green, black, purple, orange, cyan, brown.
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(0, 0, 0),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+];
+
+/// A figure: a title above vertically stacked panels that share the time axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Figure {
+    /// Title above the panels; empty for none.
+    pub title: String,
+    /// Panels from top to bottom.
+    pub panels: Vec<Panel>,
+    /// Width in pixels (PNG) or user units (SVG).
+    pub width: u32,
+    /// Height in pixels, shared equally by the panels after the title.
+    pub height: u32,
+}
+
+impl Figure {
+    /// A figure 900 pixels wide with 260 pixels per panel.
+    pub fn new(title: impl Into<String>, panels: Vec<Panel>) -> Self {
+        let rows = u32::try_from(panels.len().max(1)).unwrap_or(1).min(60);
+        Self {
+            title: title.into(),
+            panels,
+            width: 900,
+            height: TITLE_HEIGHT + 260 * rows,
+        }
+    }
+}
+
+/// One panel: axes, labelled curves and a legend.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Panel {
+    /// Caption above the panel, e.g. `"(a)"`.
+    pub title: Option<String>,
+    /// Description of the horizontal axis, e.g. `"time (s)"`. Drawn under the lowest of a run of
+    /// panels sharing the same axis.
+    pub x_label: String,
+    /// Description of the vertical axis, e.g. `"angle (rad)"`.
+    pub y_label: String,
+    /// The curves.
+    pub series: Vec<Series>,
+    /// Horizontal range; `None` takes the extent of the data of all panels without one, so that
+    /// stacked panels share the time axis.
+    pub x_range: Option<(f64, f64)>,
+    /// Vertical range; `None` takes the extent of the visible data plus a small margin.
+    pub y_range: Option<(f64, f64)>,
+}
+
+impl Panel {
+    /// An empty panel with automatic ranges.
+    pub fn new(x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
+        Self {
+            title: None,
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+            x_range: None,
+            y_range: None,
+        }
+    }
+
+    /// Sets the caption, e.g. `"(a)"`.
+    pub fn with_title(mut self, title: impl Into<String>) -> Self {
+        self.title = Some(title.into());
+        self
+    }
+
+    /// Adds a curve.
+    pub fn with_series(mut self, series: Series) -> Self {
+        self.series.push(series);
+        self
+    }
+
+    /// Fixes the horizontal range.
+    pub fn with_x_range(mut self, lo: f64, hi: f64) -> Self {
+        self.x_range = Some((lo, hi));
+        self
+    }
+
+    /// Fixes the vertical range.
+    pub fn with_y_range(mut self, lo: f64, hi: f64) -> Self {
+        self.y_range = Some((lo, hi));
+        self
+    }
+}
+
+/// How a curve is stroked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum LineStyle {
+    /// A continuous line.
+    #[default]
+    Solid,
+    /// Dashes, as for commands and filtered signals.
+    Dashed,
+    /// Dots.
+    Dotted,
+}
+
+/// A curve's colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Color {
+    /// Entry of the default palette (blue, red, green, black, purple, orange, cyan, brown),
+    /// taken modulo its length.
+    Index(usize),
+    /// Red, green and blue components.
+    Rgb(u8, u8, u8),
+}
+
+/// A labelled curve y(x).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Series {
+    /// Legend text; empty for no legend entry.
+    pub label: String,
+    /// Abscissae, usually time in s.
+    pub x: Vec<f64>,
+    /// Ordinates, one per abscissa. A NaN (or infinite) value breaks the line.
+    pub y: Vec<f64>,
+    /// Stroke pattern.
+    pub style: LineStyle,
+    /// Colour; `None` takes the palette entry of the series' position in its panel.
+    pub color: Option<Color>,
+    /// Per-point flags, one per point: the stretches between consecutive flagged points are drawn
+    /// over a thick pink line, as the saturated torque in the paper's Fig 11.
+    pub highlight: Option<Vec<bool>>,
+}
+
+impl Series {
+    /// A solid curve in the default colour.
+    pub fn new(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
+        Self {
+            label: label.into(),
+            x,
+            y,
+            style: LineStyle::Solid,
+            color: None,
+            highlight: None,
+        }
+    }
+
+    /// Sets the stroke pattern.
+    pub fn with_style(mut self, style: LineStyle) -> Self {
+        self.style = style;
+        self
+    }
+
+    /// Sets the colour.
+    pub fn with_color(mut self, color: Color) -> Self {
+        self.color = Some(color);
+        self
+    }
+
+    /// Highlights the points whose flag is set (one flag per point).
+    pub fn with_highlight(mut self, highlight: Vec<bool>) -> Self {
+        self.highlight = Some(highlight);
+        self
+    }
+}
+
+/// Why a figure could not be rendered.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlotError {
+    /// The figure is too small for its panels, or too large to allocate.
+    #[error(
+        "figure size {width}x{height} does not fit {panels} panel(s): need width {MIN_WIDTH}..={MAX_SIDE} and at least {MIN_PANEL_HEIGHT} pixels of height per panel, at most {MAX_SIDE}"
+    )]
+    Size {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+        /// Number of panels.
+        panels: usize,
+    },
+    /// A series' x and y have different lengths.
+    #[error("panel {panel}, series `{series}`: x has {x_len} values but y has {y_len}")]
+    Length {
+        /// Panel index from the top, from 0.
+        panel: usize,
+        /// The series' label.
+        series: String,
+        /// Length of x.
+        x_len: usize,
+        /// Length of y.
+        y_len: usize,
+    },
+    /// A series' highlight mask does not have one flag per point.
+    #[error("panel {panel}, series `{series}`: highlight has {flags} flags for {points} points")]
+    Highlight {
+        /// Panel index from the top, from 0.
+        panel: usize,
+        /// The series' label.
+        series: String,
+        /// Length of the mask.
+        flags: usize,
+        /// Number of points.
+        points: usize,
+    },
+    /// The embedded font could not be loaded.
+    #[error("the embedded DejaVu Sans font could not be registered")]
+    Font,
+    /// Drawing failed inside plotters.
+    #[error("drawing failed: {0}")]
+    Draw(String),
+    /// Writing an output file failed.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// The file being written.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Registers the embedded font with plotters, once per process.
+fn ensure_font() -> Result<(), PlotError> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, dejavu::sans::regular())
+            .is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(PlotError::Font)
+    }
+}
+
+/// Renders `fig` to a PNG file and an SVG file, each written whole or not at all (to a temporary
+/// name in the same directory, then renamed into place).
+pub fn render(fig: &Figure, png: &Path, svg: &Path) -> Result<(), PlotError> {
+    let layout = Layout::new(fig)?;
+    let text = svg_string_with(fig, &layout)?;
+    png_with(fig, &layout, png)?;
+    output::write_atomic(svg, text.as_bytes()).map_err(|source| PlotError::Io {
+        path: svg.to_path_buf(),
+        source,
+    })
+}
+
+/// Renders `fig` to a PNG file, written whole or not at all.
+pub fn render_png(fig: &Figure, png: &Path) -> Result<(), PlotError> {
+    let layout = Layout::new(fig)?;
+    png_with(fig, &layout, png)
+}
+
+/// Renders `fig` as SVG text.
+pub fn render_svg_string(fig: &Figure) -> Result<String, PlotError> {
+    let layout = Layout::new(fig)?;
+    svg_string_with(fig, &layout)
+}
+
+fn svg_string_with(fig: &Figure, layout: &Layout) -> Result<String, PlotError> {
+    ensure_font()?;
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, (fig.width, fig.height)).into_drawing_area();
+        draw_figure(&root, fig, layout)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(text)
+}
+
+fn png_with(fig: &Figure, layout: &Layout, png: &Path) -> Result<(), PlotError> {
+    ensure_font()?;
+    let io_err = |source| PlotError::Io {
+        path: png.to_path_buf(),
+        source,
+    };
+    // The encoder picks the format from the extension, so the temporary name ends in `.png`.
+    let tmp = output::temp_sibling(png, ".png").map_err(io_err)?;
+    let drawn = {
+        let root = BitMapBackend::new(&tmp, (fig.width, fig.height)).into_drawing_area();
+        draw_figure(&root, fig, layout).and_then(|()| root.present().map_err(draw_err))
+    };
+    match drawn {
+        Ok(()) => output::persist(&tmp, png).map_err(io_err),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
+
+fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError::Draw(e.to_string())
+}
+
+/// The validated figure: each panel's ranges and whether it shows its x description.
+struct Layout {
+    panels: Vec<PanelLayout>,
+}
+
+struct PanelLayout {
+    x: (f64, f64),
+    y: (f64, f64),
+    show_x_label: bool,
+}
+
+impl Layout {
+    fn new(fig: &Figure) -> Result<Self, PlotError> {
+        let n = fig.panels.len();
+        let rows = u32::try_from(n.max(1)).unwrap_or(u32::MAX);
+        let needed = MIN_PANEL_HEIGHT.saturating_mul(rows);
+        if fig.width < MIN_WIDTH
+            || fig.width > MAX_SIDE
+            || fig.height > MAX_SIDE
+            || fig.height < needed
+        {
+            return Err(PlotError::Size {
+                width: fig.width,
+                height: fig.height,
+                panels: n,
+            });
+        }
+        for (p, panel) in fig.panels.iter().enumerate() {
+            for s in &panel.series {
+                if s.x.len() != s.y.len() {
+                    return Err(PlotError::Length {
+                        panel: p,
+                        series: s.label.clone(),
+                        x_len: s.x.len(),
+                        y_len: s.y.len(),
+                    });
+                }
+                if let Some(h) = &s.highlight {
+                    if h.len() != s.x.len() {
+                        return Err(PlotError::Highlight {
+                            panel: p,
+                            series: s.label.clone(),
+                            flags: h.len(),
+                            points: s.x.len(),
+                        });
+                    }
+                }
+            }
+        }
+
+        // The shared time axis: the extent of x over the panels without a range of their own.
+        let shared_x = extent(
+            fig.panels
+                .iter()
+                .filter(|p| usable(p.x_range).is_none())
+                .flat_map(|p| p.series.iter())
+                .flat_map(|s| finite_points(s).map(|(x, _)| x)),
+        );
+        let panels: Vec<PanelLayout> = fig
+            .panels
+            .iter()
+            .map(|p| {
+                let x = usable(p.x_range)
+                    .or(shared_x)
+                    .map_or((0.0, 1.0), |(lo, hi)| widen(lo, hi, 0.0));
+                let y = usable(p.y_range).map_or_else(
+                    || {
+                        let visible = p.series.iter().flat_map(|s| {
+                            finite_points(s)
+                                .filter(move |&(px, _)| px >= x.0 && px <= x.1)
+                                .map(|(_, y)| y)
+                        });
+                        extent(visible).map_or((0.0, 1.0), |(lo, hi)| widen(lo, hi, Y_MARGIN))
+                    },
+                    |(lo, hi)| widen(lo, hi, 0.0),
+                );
+                PanelLayout {
+                    x,
+                    y,
+                    show_x_label: true,
+                }
+            })
+            .collect();
+        let mut layout = Layout { panels };
+        // Only the lowest of a run of panels sharing one axis carries its description.
+        for i in 0..n.saturating_sub(1) {
+            let same = fig.panels[i].x_label == fig.panels[i + 1].x_label
+                && layout.panels[i].x == layout.panels[i + 1].x;
+            layout.panels[i].show_x_label = !same;
+        }
+        Ok(layout)
+    }
+}
+
+/// A range given by the caller, if it is usable (finite), ordered low to high.
+fn usable(range: Option<(f64, f64)>) -> Option<(f64, f64)> {
+    let (a, b) = range?;
+    (a.is_finite() && b.is_finite()).then(|| (a.min(b), a.max(b)))
+}
+
+/// The finite points of a series.
+fn finite_points(s: &Series) -> impl Iterator<Item = (f64, f64)> + '_ {
+    s.x.iter()
+        .zip(&s.y)
+        .map(|(&x, &y)| (x, y))
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+}
+
+/// Smallest and largest of the values, if any.
+fn extent(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    values.fold(None, |acc, v| match acc {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+    })
+}
+
+/// Pads `[lo, hi]` by `margin` of its width and makes it a usable axis range: finite, and wide
+/// enough that tick computation is well conditioned (constant data gets ±10 % of its value, or
+/// ±1 about zero).
+fn widen(lo: f64, hi: f64, margin: f64) -> (f64, f64) {
+    let scale = lo.abs().max(hi.abs());
+    let min_width = (scale * 1e-9).max(1e-12);
+    let (lo, hi) = if hi - lo < min_width {
+        let mid = 0.5 * (lo + hi);
+        let half = if scale > 1e-12 { 0.1 * scale } else { 1.0 };
+        (mid - half, mid + half)
+    } else {
+        let pad = margin * (hi - lo);
+        (lo - pad, hi + pad)
+    };
+    if lo.is_finite() && hi.is_finite() && lo < hi {
+        (lo, hi)
+    } else {
+        (-1.0, 1.0)
+    }
+}
+
+fn rgb(color: Option<Color>, index: usize) -> RGBColor {
+    match color {
+        Some(Color::Rgb(r, g, b)) => RGBColor(r, g, b),
+        Some(Color::Index(i)) => PALETTE[i % PALETTE.len()],
+        None => PALETTE[index % PALETTE.len()],
+    }
+}
+
+/// Clips the segment from `a` to `b` to the box (Liang–Barsky); returns the visible part.
+fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let mut t0: f64 = 0.0;
+    let mut t1: f64 = 1.0;
+    for (p, q) in [
+        (-dx, a.0 - x.0),
+        (dx, x.1 - a.0),
+        (-dy, a.1 - y.0),
+        (dy, y.1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    (t0 <= t1).then_some((
+        (a.0 + t0 * dx, a.1 + t0 * dy),
+        (a.0 + t1 * dx, a.1 + t1 * dy),
+    ))
+}
+
+/// Splits the points selected by `keep` into polylines clipped to the box: a non-finite or
+/// unselected point, or a stretch outside the box, ends one polyline and starts the next. A lone
+/// visible point gives a one-point polyline.
+fn polylines(
+    s: &Series,
+    keep: impl Fn(usize) -> bool,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Vec<Vec<(f64, f64)>> {
+    let inside = |p: (f64, f64)| p.0 >= x.0 && p.0 <= x.1 && p.1 >= y.0 && p.1 <= y.1;
+    let mut lines = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    let mut prev: Option<(f64, f64)> = None;
+    for (i, (&px, &py)) in s.x.iter().zip(&s.y).enumerate() {
+        let p = (px, py);
+        if !(px.is_finite() && py.is_finite() && keep(i)) {
+            prev = None;
+            if !current.is_empty() {
+                lines.push(std::mem::take(&mut current));
+            }
+            continue;
+        }
+        match prev {
+            None => {
+                if inside(p) {
+                    current.push(p);
+                }
+            }
+            Some(a) => match clip_segment(a, p, x, y) {
+                Some((c0, c1)) => {
+                    if current.last() != Some(&c0) {
+                        if !current.is_empty() {
+                            lines.push(std::mem::take(&mut current));
+                        }
+                        current.push(c0);
+                    }
+                    current.push(c1);
+                }
+                None => {
+                    if !current.is_empty() {
+                        lines.push(std::mem::take(&mut current));
+                    }
+                }
+            },
+        }
+        prev = Some(p);
+    }
+    if !current.is_empty() {
+        lines.push(current);
+    }
+    // A line of zero length (constant data at one abscissa) is shown as a point.
+    for line in &mut lines {
+        if line.iter().all(|p| *p == line[0]) {
+            line.truncate(1);
+        }
+    }
+    lines
+}
+
+/// Chooses the legend's corner: the one whose legend-sized box covers the fewest data points.
+fn legend_position(
+    panel: &Panel,
+    pl: &PanelLayout,
+    plot_px: (f64, f64),
+) -> (SeriesLabelPosition, usize) {
+    let labels: Vec<&str> = panel
+        .series
+        .iter()
+        .map(|s| s.label.as_str())
+        .filter(|l| !l.is_empty())
+        .collect();
+    let chars = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    let font = f64::from(LEGEND_FONT);
+    let box_w = 50.0 + chars as f64 * 0.6 * font;
+    let box_h = 14.0 + labels.len() as f64 * (font + 6.0);
+    let fw = (box_w / plot_px.0.max(1.0)).min(1.0);
+    let fh = (box_h / plot_px.1.max(1.0)).min(1.0);
+    // Corners in order of preference, as fractions of the plot: (u0, u1, v0, v1), v up.
+    let candidates = [
+        (
+            SeriesLabelPosition::UpperRight,
+            (1.0 - fw, 1.0, 1.0 - fh, 1.0),
+        ),
+        (SeriesLabelPosition::UpperLeft, (0.0, fw, 1.0 - fh, 1.0)),
+        (SeriesLabelPosition::LowerRight, (1.0 - fw, 1.0, 0.0, fh)),
+        (SeriesLabelPosition::LowerLeft, (0.0, fw, 0.0, fh)),
+        (
+            SeriesLabelPosition::UpperMiddle,
+            (0.5 - fw / 2.0, 0.5 + fw / 2.0, 1.0 - fh, 1.0),
+        ),
+        (
+            SeriesLabelPosition::LowerMiddle,
+            (0.5 - fw / 2.0, 0.5 + fw / 2.0, 0.0, fh),
+        ),
+    ];
+    let (xw, yw) = (pl.x.1 - pl.x.0, pl.y.1 - pl.y.0);
+    let mut counts = [0usize; 6];
+    for s in &panel.series {
+        // Subsample long series: a few thousand points per curve judge the corners well enough.
+        let step = (s.x.len() / 4000).max(1);
+        for (px, py) in finite_points(s).step_by(step) {
+            let (u, v) = ((px - pl.x.0) / xw, (py - pl.y.0) / yw);
+            for (count, (_, (u0, u1, v0, v1))) in counts.iter_mut().zip(&candidates) {
+                // A little slack around the box: a curve just touching the legend also hurts.
+                if u >= u0 - 0.02 && u <= u1 + 0.02 && v >= v0 - 0.04 && v <= v1 + 0.04 {
+                    *count += 1;
+                }
+            }
+        }
+    }
+    let mut best = 0;
+    for i in 1..candidates.len() {
+        if counts[i] < counts[best] {
+            best = i;
+        }
+    }
+    let pos = candidates[best].0.clone();
+    (pos, labels.len())
+}
+
+/// The three pieces of a legend sample line, in pixels from its left end.
+fn legend_pieces(style: LineStyle) -> [(i32, i32); 3] {
+    match style {
+        LineStyle::Solid => [(0, 24); 3],
+        LineStyle::Dashed => [(0, 6), (9, 15), (18, 24)],
+        LineStyle::Dotted => [(0, 2), (11, 13), (22, 24)],
+    }
+}
+
+fn draw_figure<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+    layout: &Layout,
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(draw_err)?;
+    let body = if fig.title.is_empty() {
+        root.clone()
+    } else {
+        let (top, rest) = root.split_vertically(TITLE_HEIGHT);
+        top.titled(&fig.title, (FONT_FAMILY, TITLE_FONT))
+            .map_err(draw_err)?;
+        rest
+    };
+    if fig.panels.is_empty() {
+        return Ok(());
+    }
+    let areas = body.split_evenly((fig.panels.len(), 1));
+    for ((panel, pl), area) in fig.panels.iter().zip(&layout.panels).zip(&areas) {
+        draw_panel(area, panel, pl)?;
+    }
+    Ok(())
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    pl: &PanelLayout,
+) -> Result<(), PlotError> {
+    let x_area: u32 = if pl.show_x_label { 50 } else { 28 };
+    let y_area: u32 = 78;
+    let caption_h: u32 = if panel.title.is_some() { 26 } else { 0 };
+    let (margin_top, margin_right, margin_left) = (10u32, 24u32, 6u32);
+
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin_top(margin_top)
+        .margin_right(margin_right)
+        .margin_left(margin_left)
+        .margin_bottom(4)
+        .x_label_area_size(x_area)
+        .y_label_area_size(y_area);
+    if let Some(title) = &panel.title {
+        builder.caption(title, (FONT_FAMILY, CAPTION_FONT));
+    }
+    let mut chart = builder
+        .build_cartesian_2d(pl.x.0..pl.x.1, pl.y.0..pl.y.1)
+        .map_err(draw_err)?;
+
+    let mut mesh = chart.configure_mesh();
+    mesh.label_style((FONT_FAMILY, TICK_FONT))
+        .axis_desc_style((FONT_FAMILY, AXIS_FONT))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .light_line_style(TRANSPARENT)
+        .x_labels(10)
+        .y_labels(6)
+        .y_desc(panel.y_label.as_str());
+    if pl.show_x_label {
+        mesh.x_desc(panel.x_label.as_str());
+    }
+    mesh.draw().map_err(draw_err)?;
+
+    // Pink highlights first, under every curve of the panel.
+    let pink = ShapeStyle::from(HIGHLIGHT_PINK).stroke_width(HIGHLIGHT_WIDTH);
+    for s in &panel.series {
+        let Some(mask) = &s.highlight else { continue };
+        let flagged = |i: usize| mask.get(i).copied().unwrap_or(false);
+        for line in polylines(s, flagged, pl.x, pl.y) {
+            if line.len() == 1 {
+                chart
+                    .draw_series(
+                        line.iter()
+                            .map(|&p| Circle::new(p, HIGHLIGHT_WIDTH / 2, HIGHLIGHT_PINK.filled())),
+                    )
+                    .map_err(draw_err)?;
+            } else {
+                chart
+                    .draw_series(LineSeries::new(line, pink))
+                    .map_err(draw_err)?;
+            }
+        }
+    }
+
+    for (index, s) in panel.series.iter().enumerate() {
+        let color = rgb(s.color, index);
+        let style = ShapeStyle::from(color).stroke_width(LINE_WIDTH);
+        if !s.label.is_empty() {
+            let pieces = legend_pieces(s.style);
+            chart
+                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                .map_err(draw_err)?
+                .label(s.label.as_str())
+                .legend(move |(lx, ly)| {
+                    let [a, b, c] = pieces;
+                    EmptyElement::at((lx, ly))
+                        + PathElement::new(vec![(a.0, 0), (a.1, 0)], style)
+                        + PathElement::new(vec![(b.0, 0), (b.1, 0)], style)
+                        + PathElement::new(vec![(c.0, 0), (c.1, 0)], style)
+                });
+        }
+        for line in polylines(s, |_| true, pl.x, pl.y) {
+            if line.len() == 1 {
+                chart
+                    .draw_series(
+                        line.iter()
+                            .map(|&p| Circle::new(p, LINE_WIDTH + 1, color.filled())),
+                    )
+                    .map_err(draw_err)?;
+                continue;
+            }
+            match s.style {
+                LineStyle::Solid => chart.draw_series(LineSeries::new(line, style)),
+                LineStyle::Dashed => chart.draw_series(DashedLineSeries::new(line, 9, 5, style)),
+                LineStyle::Dotted => chart.draw_series(DashedLineSeries::new(line, 2, 4, style)),
+            }
+            .map_err(draw_err)?;
+        }
+    }
+
+    // A box around the plot, as in the paper's figures.
+    chart
+        .draw_series(std::iter::once(Rectangle::new(
+            [(pl.x.0, pl.y.0), (pl.x.1, pl.y.1)],
+            ShapeStyle::from(RGBColor(0, 0, 0)).stroke_width(1),
+        )))
+        .map_err(draw_err)?;
+
+    let (w, h) = area.dim_in_pixel();
+    let plot_px = (
+        f64::from(w.saturating_sub(y_area + margin_left + margin_right)),
+        f64::from(h.saturating_sub(x_area + caption_h + margin_top + 4)),
+    );
+    let (position, labelled) = legend_position(panel, pl, plot_px);
+    if labelled > 0 {
+        chart
+            .configure_series_labels()
+            .position(position)
+            .margin(8)
+            .legend_area_size(30)
+            .label_font((FONT_FAMILY, LEGEND_FONT))
+            .background_style(WHITE.mix(0.88))
+            .border_style(RGBColor(150, 150, 150))
+            .draw()
+            .map_err(draw_err)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::fs;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("tiptoe-plot-test-{name}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// Two panels in the style of Figs 11 and 14: commands and responses, and a torque whose
+    /// saturated stretches are highlighted.
+    fn two_panel_figure() -> Figure {
+        let t: Vec<f64> = (0..=1000).map(|i| f64::from(i) * 0.004).collect();
+        let cmd: Vec<f64> = t.iter().map(|&t| if t < 1.0 { 0.0 } else { 0.5 }).collect();
+        let resp: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                if t < 1.0 {
+                    0.0
+                } else {
+                    0.5 * (1.0 - (-(t - 1.0) * 6.0).exp() * (1.0 + 6.0 * (t - 1.0)))
+                }
+            })
+            .collect();
+        let mut filtered = resp.clone();
+        // A gap in a signal (say a dropped sensor sample) breaks the line.
+        for v in &mut filtered[600..620] {
+            *v = f64::NAN;
+        }
+        let tau: Vec<f64> = t
+            .iter()
+            .map(|&t| (16.0 * (t * 3.0).sin() * (-(t - 1.0).abs()).exp()).clamp(-8.0, 8.0))
+            .collect();
+        let saturated: Vec<bool> = tau.iter().map(|v| v.abs() >= 8.0).collect();
+        Figure::new(
+            "Response to a step in y2",
+            vec![
+                Panel::new("time (s)", "angle (rad)")
+                    .with_title("(a)")
+                    .with_series(Series::new("y2c", t.clone(), cmd).with_style(LineStyle::Dashed))
+                    .with_series(Series::new("y2", t.clone(), resp))
+                    .with_series(
+                        Series::new("y2f", t.clone(), filtered)
+                            .with_style(LineStyle::Dotted)
+                            .with_color(Color::Rgb(0, 0, 0)),
+                    ),
+                Panel::new("time (s)", "torque (N m)")
+                    .with_title("(b)")
+                    .with_series(Series::new("tau1", t, tau).with_highlight(saturated)),
+            ],
+        )
+    }
+
+    #[test]
+    fn renders_png_and_svg() {
+        let dir = scratch("render");
+        let (png, svg) = (dir.join("fig.png"), dir.join("fig.svg"));
+        render(&two_panel_figure(), &png, &svg).unwrap();
+        let bytes = fs::read(&png).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"));
+        let text = fs::read_to_string(&svg).unwrap();
+        assert!(text.starts_with("<svg"));
+        for label in [
+            "Response to a step in y2",
+            "(a)",
+            "(b)",
+            "time (s)",
+            "angle (rad)",
+            "torque (N m)",
+            "y2c",
+            "y2f",
+            "tau1",
+        ] {
+            assert!(text.contains(label), "SVG lacks {label}");
+        }
+        // The shared time axis is described once, under the lowest panel.
+        assert_eq!(text.matches("time (s)").count(), 1);
+        // Only the two results: the temporary files are gone.
+        let mut names: Vec<String> = fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["fig.png", "fig.svg"]);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn degenerate_inputs_do_not_panic() {
+        let empty = Series::new("empty", vec![], vec![]);
+        let constant = Series::new("constant", vec![1.0; 5], vec![2.0; 5]);
+        let all_nan = Series::new("nan", vec![f64::NAN; 3], vec![f64::NAN; 3]);
+        let single = Series::new("single", vec![0.5], vec![-3.0]).with_highlight(vec![true]);
+        let infinite = Series::new(
+            "inf",
+            vec![0.0, 1.0, 2.0, 3.0],
+            vec![f64::INFINITY, 1.0, f64::NEG_INFINITY, 2.0],
+        );
+        let tiny = Series::new("tiny", vec![0.0, 1e-300], vec![1e-300, 2e-300]);
+        let huge = Series::new("huge", vec![0.0, 1.0], vec![-1e300, 1e300]);
+        let zeros = Series::new("", vec![0.0; 4], vec![0.0; 4]);
+        let figures = [
+            Figure::new("", vec![]),
+            Figure::new("no series", vec![Panel::new("t", "y")]),
+            Figure::new(
+                "odd data",
+                vec![
+                    Panel::new("t", "y").with_series(empty.clone()),
+                    Panel::new("t", "y").with_series(constant),
+                    Panel::new("t", "y").with_series(all_nan),
+                    Panel::new("t", "y").with_series(single),
+                    Panel::new("t", "y").with_series(infinite),
+                ],
+            ),
+            Figure::new(
+                "odd ranges",
+                vec![
+                    Panel::new("t", "y")
+                        .with_series(tiny)
+                        .with_x_range(1.0, 1.0)
+                        .with_y_range(f64::NAN, 3.0),
+                    Panel::new("t", "y")
+                        .with_series(huge)
+                        .with_x_range(2.0, -2.0)
+                        .with_y_range(5.0, 5.0),
+                    Panel::new("t", "y").with_series(zeros).with_series(empty),
+                ],
+            ),
+        ];
+        for fig in &figures {
+            render_svg_string(fig).unwrap();
+        }
+        let dir = scratch("degenerate");
+        render_png(&figures[2], &dir.join("odd.png")).unwrap();
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let mismatch = Figure::new(
+            "",
+            vec![Panel::new("t", "y").with_series(Series::new("s", vec![1.0, 2.0], vec![1.0]))],
+        );
+        assert!(matches!(
+            render_svg_string(&mismatch),
+            Err(PlotError::Length { .. })
+        ));
+        let mask = Figure::new(
+            "",
+            vec![Panel::new("t", "y")
+                .with_series(Series::new("s", vec![1.0], vec![1.0]).with_highlight(vec![]))],
+        );
+        assert!(matches!(
+            render_svg_string(&mask),
+            Err(PlotError::Highlight { .. })
+        ));
+        let mut small = Figure::new("", vec![Panel::new("t", "y")]);
+        small.height = 10;
+        assert!(matches!(
+            render_svg_string(&small),
+            Err(PlotError::Size { .. })
+        ));
+        small.height = 300;
+        small.width = u32::MAX;
+        assert!(matches!(
+            render_svg_string(&small),
+            Err(PlotError::Size { .. })
+        ));
+        // A PNG into a missing directory is an I/O error, and no file is left behind.
+        let fig = Figure::new("", vec![Panel::new("t", "y")]);
+        let missing = std::env::temp_dir().join("tiptoe-plot-no-such-dir/x/fig.png");
+        assert!(render_png(&fig, &missing).is_err());
+    }
+
+    #[test]
+    fn clipping_breaks_lines_at_the_box() {
+        let s = Series::new(
+            "",
+            vec![0.0, 1.0, 2.0, 3.0, 4.0],
+            vec![0.0, 10.0, 0.0, f64::NAN, 0.5],
+        );
+        let lines = polylines(&s, |_| true, (0.0, 4.0), (-1.0, 1.0));
+        // Up and out of the box, back in, then a NaN gap and a lone point.
+        assert_eq!(lines.len(), 3);
+        assert_eq!(lines[0].len(), 2);
+        assert_eq!(lines[1].len(), 2);
+        assert_eq!(lines[2], vec![(4.0, 0.5)]);
+        for line in &lines {
+            for &(x, y) in line {
+                assert!((0.0..=4.0).contains(&x) && (-1.0..=1.0).contains(&y));
+            }
+        }
+        let constant = Series::new("", vec![1.0; 3], vec![2.0; 3]);
+        let lines = polylines(&constant, |_| true, (0.0, 4.0), (0.0, 4.0));
+        assert_eq!(lines, vec![vec![(1.0, 2.0)]]);
+    }
+
+    #[test]
+    fn legend_avoids_the_data() {
+        // A curve that fills the top right: the legend should go elsewhere.
+        let t: Vec<f64> = (0..=100).map(|i| f64::from(i) * 0.01).collect();
+        let y: Vec<f64> = t.iter().map(|&t| if t > 0.5 { 1.0 } else { 0.0 }).collect();
+        let panel = Panel::new("t", "y").with_series(Series::new("step", t, y));
+        let fig = Figure::new("", vec![panel]);
+        let layout = Layout::new(&fig).unwrap();
+        let (pos, n) = legend_position(&fig.panels[0], &layout.panels[0], (800.0, 200.0));
+        assert_eq!(n, 1);
+        assert!(matches!(pos, SeriesLabelPosition::UpperLeft));
+    }
+}
