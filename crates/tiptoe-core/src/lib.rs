@@ -36,6 +36,7 @@
 
 pub mod balance;
 pub mod crba;
+pub mod design;
 pub mod error;
 pub mod fd;
 pub mod kinematics;
