@@ -35,18 +35,23 @@
 #![warn(missing_docs)]
 
 pub mod balance;
+pub mod command;
+pub mod controller;
 pub mod crba;
 pub mod design;
 pub mod error;
 pub mod fd;
+pub mod filter;
 pub mod kinematics;
 pub mod model;
 pub mod model_file;
+pub mod preview;
 pub mod rnea;
 pub mod spatial;
 pub mod workspace;
 
 pub use balance::{balanced_q1, Balance, BalanceMotion};
+pub use controller::{Controller, ControllerSettings, GainSchedule, Reference, Signals};
 pub use crba::crba;
 pub use error::{Error, Result};
 pub use fd::forward_dynamics;

@@ -1,0 +1,818 @@
+//! Command signals q_c(t): the motion the high-level controller asks the balance controller to make.
+//!
+//! The paper's experiments (§5.1, Fig. 5; §5.2, Fig. 6; §6.1, Fig. 14) command a balance variable with
+//! steps, linear ramps and sine waves, and §5.1 recommends replacing each step by "an alternative
+//! waveform, such as a fast ramp", because a step in q_c makes an infinite spike in q̈_f that breaks
+//! Eq. 39. A [`Command`] is that signal, stored as [`Piece`]s: on [t_k, t_{k+1})
+//!
+//! q_c(t) = Σ_i c_i τ^i + A sin(ω τ + φ),   τ = t - t_k,
+//!
+//! equal to its initial value before the first piece, and continuing as the last piece (a final hold is a
+//! degree-0 polynomial) after the last breakpoint. Users write [`Segment`]s (step, ramp, sine, ...) with
+//! [`Command::builder`] or [`Command::from_segments`]; segments that do not touch leave gaps, which are
+//! holds of the current value.
+//!
+//! Evaluation is a binary search over the pieces and allocates nothing, so it may run in a control tick.
+#![allow(non_snake_case)]
+
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
+
+/// A scalar signal and its first three time derivatives at one instant.
+///
+/// Used for the command q_c and for the filtered command q_f (Eq. 39 needs q_f, q̇_f and q̈_f). Units are
+/// those of the signal (rad for a joint angle) per second to the power of the derivative order.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Derivs {
+    /// The value q (unit).
+    pub q: f64,
+    /// First derivative q̇ (unit/s).
+    pub qd: f64,
+    /// Second derivative q̈ (unit/s²).
+    pub qdd: f64,
+    /// Third derivative q⃛ (unit/s³).
+    pub qddd: f64,
+}
+
+impl Derivs {
+    /// A constant signal: value `q`, all derivatives zero.
+    pub const fn constant(q: f64) -> Self {
+        Derivs {
+            q,
+            qd: 0.0,
+            qdd: 0.0,
+            qddd: 0.0,
+        }
+    }
+
+    /// The entry-wise sum (superposition of two signals).
+    pub fn plus(self, o: Derivs) -> Derivs {
+        Derivs {
+            q: self.q + o.q,
+            qd: self.qd + o.qd,
+            qdd: self.qdd + o.qdd,
+            qddd: self.qddd + o.qddd,
+        }
+    }
+
+    /// All four entries NaN (the answer for a NaN time).
+    pub const NAN: Derivs = Derivs {
+        q: f64::NAN,
+        qd: f64::NAN,
+        qdd: f64::NAN,
+        qddd: f64::NAN,
+    };
+}
+
+/// Value and first three derivatives of Σ c_i x^i at `x` (Horner's scheme run on the derivatives too).
+pub(crate) fn poly_derivs(c: &[f64], x: f64) -> Derivs {
+    // p0 = p, p1 = p', p2 = p''/2, p3 = p'''/6 (each updated from the previous, lower-order, value).
+    let (mut p0, mut p1, mut p2, mut p3) = (0.0, 0.0, 0.0, 0.0);
+    for &ci in c.iter().rev() {
+        p3 = p3 * x + p2;
+        p2 = p2 * x + p1;
+        p1 = p1 * x + p0;
+        p0 = p0 * x + ci;
+    }
+    Derivs {
+        q: p0,
+        qd: p1,
+        qdd: 2.0 * p2,
+        qddd: 6.0 * p3,
+    }
+}
+
+/// One piece of a command: on [t, next piece's t) the command is
+/// Σ_i `coefficients[i]` τ^i + `A` sin(`omega` τ + `phi`), with τ = t_now - `t`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Piece {
+    /// Start time t_k of the piece (s).
+    pub t: f64,
+    /// Polynomial coefficients c_0, c_1, ... of τ^0, τ^1, ... (unit/s^i); at least one.
+    pub coefficients: Vec<f64>,
+    /// Amplitude A of the sinusoidal part (unit); 0 for a pure polynomial.
+    pub A: f64,
+    /// Angular frequency ω of the sinusoidal part (rad/s).
+    pub omega: f64,
+    /// Phase φ of the sinusoidal part at τ = 0 (rad).
+    pub phi: f64,
+}
+
+impl Piece {
+    /// A hold: the constant `value` from time `t` (s).
+    pub fn hold(t: f64, value: f64) -> Self {
+        Piece {
+            t,
+            coefficients: vec![value],
+            A: 0.0,
+            omega: 0.0,
+            phi: 0.0,
+        }
+    }
+
+    /// A pure polynomial piece from time `t` (s) with coefficients of τ^0, τ^1, ...
+    pub fn polynomial(t: f64, coefficients: Vec<f64>) -> Self {
+        Piece {
+            t,
+            coefficients,
+            A: 0.0,
+            omega: 0.0,
+            phi: 0.0,
+        }
+    }
+
+    /// The piece's value and derivatives at local time τ = t - t_k (s).
+    pub fn eval_local(&self, tau: f64) -> Derivs {
+        let mut d = poly_derivs(&self.coefficients, tau);
+        if self.A != 0.0 {
+            let (s, c) = (self.omega * tau + self.phi).sin_cos();
+            let (A, w) = (self.A, self.omega);
+            d.q += A * s;
+            d.qd += A * w * c;
+            d.qdd -= A * w * w * s;
+            d.qddd -= A * w * w * w * c;
+        }
+        d
+    }
+
+    /// True if the piece is a constant (degree-0 polynomial, no sinusoid).
+    pub fn is_constant(&self) -> bool {
+        self.coefficients.len() == 1 && self.A == 0.0
+    }
+
+    fn validate(&self, k: usize) -> Result<()> {
+        let bad = |what: &str| Error::Command {
+            reason: format!("piece {k} (at t = {} s): {what}", self.t),
+        };
+        if !self.t.is_finite() {
+            return Err(bad("start time is not finite"));
+        }
+        if self.coefficients.is_empty() {
+            return Err(bad("no polynomial coefficients (a hold needs one)"));
+        }
+        if self.coefficients.iter().any(|c| !c.is_finite()) {
+            return Err(bad("a polynomial coefficient is not finite"));
+        }
+        if !(self.A.is_finite() && self.omega.is_finite() && self.phi.is_finite()) {
+            return Err(bad(
+                "the sinusoid's amplitude, frequency or phase is not finite",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One segment of a command as a user (or a scenario file) writes it.
+///
+/// Times are absolute (s); values are in the commanded variable's unit (rad for a joint angle). A segment
+/// must start at or after the end of the previous one; a gap between them holds the current value. Each
+/// segment starts from the value the command has when it begins ("the current value").
+///
+/// In a scenario file: `{ type = "ramp", at = 2.0, slope = 6.0, duration = 0.25 }`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Segment {
+    /// Jump to `to` at time `at` (a discontinuity: q̇_c and q̈_c have Dirac deltas there, which
+    /// [`Command::eval`] ignores). §5.1 advises against steps: prefer [`Segment::SmoothStep`].
+    Step {
+        /// Time of the step (s).
+        at: f64,
+        /// Value after the step (unit).
+        to: f64,
+    },
+    /// Ramp from the current value with `slope` (unit/s) for `duration` (s), then hold.
+    Ramp {
+        /// Start time (s).
+        at: f64,
+        /// Slope (unit/s).
+        slope: f64,
+        /// Duration (s), ≥ 0.
+        duration: f64,
+    },
+    /// Ramp from the current value to `to` in `duration` (s), then hold (`duration` = 0 is a step).
+    RampTo {
+        /// Start time (s).
+        at: f64,
+        /// Final value (unit).
+        to: f64,
+        /// Duration (s), ≥ 0.
+        duration: f64,
+    },
+    /// Sine wave around the current value, `amplitude` sin(2π `frequency` τ), starting at phase 0 so that
+    /// the value is continuous; afterwards the command holds the value where the sine ended.
+    Sine {
+        /// Start time (s).
+        at: f64,
+        /// Frequency (Hz).
+        frequency: f64,
+        /// Amplitude (unit).
+        amplitude: f64,
+        /// Duration (s), ≥ 0.
+        duration: f64,
+    },
+    /// Hold the current value from `at` on (gaps are holds anyway; this only marks time, so the next
+    /// segment may not start before `at`).
+    Hold {
+        /// Start time (s).
+        at: f64,
+    },
+    /// The polynomial Σ c_i τ^i, τ = t - `at`, for `duration` (s), then hold its final value. The
+    /// coefficients are absolute: if c_0 differs from the current value the command jumps, like a step.
+    Polynomial {
+        /// Start time (s).
+        at: f64,
+        /// Coefficients c_0, c_1, ... of τ^0, τ^1, ... (unit/s^i); at least one.
+        coefficients: Vec<f64>,
+        /// Duration (s), ≥ 0.
+        duration: f64,
+    },
+    /// The fast-ramp replacement for a step recommended in §5.1: a quintic blend
+    /// q_c = q_0 + (to - q_0)(10 s³ - 15 s⁴ + 6 s⁵), s = τ/`duration`, so that q_c, q̇_c and q̈_c are
+    /// continuous (C²). Peak slope 1.875 (to - q_0)/`duration`. `duration` = 0 is a step.
+    SmoothStep {
+        /// Start time (s).
+        at: f64,
+        /// Final value (unit).
+        to: f64,
+        /// Duration (s), ≥ 0.
+        duration: f64,
+    },
+}
+
+impl Segment {
+    /// The segment's start time (s).
+    pub fn at(&self) -> f64 {
+        match self {
+            Segment::Step { at, .. }
+            | Segment::Ramp { at, .. }
+            | Segment::RampTo { at, .. }
+            | Segment::Sine { at, .. }
+            | Segment::Hold { at }
+            | Segment::Polynomial { at, .. }
+            | Segment::SmoothStep { at, .. } => *at,
+        }
+    }
+
+    /// The segment's duration (s) (0 for steps and holds).
+    pub fn duration(&self) -> f64 {
+        match self {
+            Segment::Step { .. } | Segment::Hold { .. } => 0.0,
+            Segment::Ramp { duration, .. }
+            | Segment::RampTo { duration, .. }
+            | Segment::Sine { duration, .. }
+            | Segment::Polynomial { duration, .. }
+            | Segment::SmoothStep { duration, .. } => *duration,
+        }
+    }
+
+    /// The kebab-case name used in scenario files.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Segment::Step { .. } => "step",
+            Segment::Ramp { .. } => "ramp",
+            Segment::RampTo { .. } => "ramp-to",
+            Segment::Sine { .. } => "sine",
+            Segment::Hold { .. } => "hold",
+            Segment::Polynomial { .. } => "polynomial",
+            Segment::SmoothStep { .. } => "smooth-step",
+        }
+    }
+}
+
+/// A command as a scenario file writes it: an initial value and a list of segments.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommandSpec {
+    /// Value before the first segment (unit).
+    pub initial: f64,
+    /// The segments, in time order.
+    #[serde(default)]
+    pub segments: Vec<Segment>,
+}
+
+impl CommandSpec {
+    /// Builds the command ([`Command::from_segments`]).
+    pub fn build(&self) -> Result<Command> {
+        Command::from_segments(self.initial, &self.segments)
+    }
+}
+
+/// A scalar command signal q_c(t), piecewise polynomial plus sinusoid (see the module documentation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Command {
+    initial: f64,
+    pieces: Vec<Piece>,
+}
+
+impl Command {
+    /// The constant command q_c(t) = `v` (unit) for all t.
+    pub fn constant(v: f64) -> Self {
+        Command {
+            initial: v,
+            pieces: Vec::new(),
+        }
+    }
+
+    /// Starts a builder at the value `initial` (unit) (the value before the first segment).
+    pub fn builder(initial: f64) -> CommandBuilder {
+        CommandBuilder {
+            initial,
+            segments: Vec::new(),
+        }
+    }
+
+    /// A command from explicit pieces: `initial` before the first piece, then each piece on
+    /// [t_k, t_{k+1}), the last one continuing for ever (a sinusoid in the last piece keeps oscillating).
+    ///
+    /// Errors: non-finite numbers, a piece without coefficients, start times not strictly increasing.
+    pub fn from_pieces(initial: f64, pieces: Vec<Piece>) -> Result<Self> {
+        if !initial.is_finite() {
+            return Err(Error::Command {
+                reason: format!("initial value {initial} is not finite"),
+            });
+        }
+        for (k, p) in pieces.iter().enumerate() {
+            p.validate(k)?;
+            if k > 0 && p.t <= pieces[k - 1].t {
+                return Err(Error::Command {
+                    reason: format!(
+                        "piece {k} (at t = {} s) does not start after piece {} (at t = {} s)",
+                        p.t,
+                        k - 1,
+                        pieces[k - 1].t
+                    ),
+                });
+            }
+        }
+        Ok(Command { initial, pieces })
+    }
+
+    /// A command from user segments (see [`Segment`]), starting at `initial` (unit).
+    ///
+    /// Errors (naming the segment's index and start time): a segment that starts before the previous one
+    /// ends, a negative or non-finite duration, a non-finite value, or a command value that overflows.
+    pub fn from_segments(initial: f64, segments: &[Segment]) -> Result<Self> {
+        if !initial.is_finite() {
+            return Err(Error::Command {
+                reason: format!("initial value {initial} is not finite"),
+            });
+        }
+        let mut pieces: Vec<Piece> = Vec::new();
+        let mut value = initial; // the current value (at `end`)
+        let mut end = f64::NEG_INFINITY; // end time of the previous segment
+        for (i, seg) in segments.iter().enumerate() {
+            let at = seg.at();
+            let bad = |what: String| Error::Command {
+                reason: format!("segment {i} ({} at t = {at} s): {what}", seg.kind()),
+            };
+            if !at.is_finite() {
+                return Err(bad("start time is not finite".into()));
+            }
+            if at < end {
+                return Err(bad(format!(
+                    "overlaps the previous segment, which ends at t = {end} s"
+                )));
+            }
+            let d = seg.duration();
+            if !d.is_finite() || d < 0.0 {
+                return Err(bad(format!("duration {d} s must be finite and >= 0")));
+            }
+            let finite = |name: &str, x: f64| {
+                if x.is_finite() {
+                    Ok(())
+                } else {
+                    Err(bad(format!("{name} {x} is not finite")))
+                }
+            };
+            // The segment's own piece (None for a pure change of held value) and the value it ends at.
+            let (piece, new_value) = match seg {
+                Segment::Step { to, .. } => {
+                    finite("value `to`", *to)?;
+                    (None, *to)
+                }
+                Segment::Hold { .. } => (None, value),
+                Segment::Ramp { slope, .. } => {
+                    finite("slope", *slope)?;
+                    (
+                        Some(Piece::polynomial(at, vec![value, *slope])),
+                        value + slope * d,
+                    )
+                }
+                Segment::RampTo { to, .. } => {
+                    finite("value `to`", *to)?;
+                    if d == 0.0 {
+                        (None, *to)
+                    } else {
+                        (
+                            Some(Piece::polynomial(at, vec![value, (to - value) / d])),
+                            *to,
+                        )
+                    }
+                }
+                Segment::Sine {
+                    frequency,
+                    amplitude,
+                    ..
+                } => {
+                    finite("frequency", *frequency)?;
+                    finite("amplitude", *amplitude)?;
+                    let omega = TAU * frequency;
+                    let p = Piece {
+                        t: at,
+                        coefficients: vec![value],
+                        A: *amplitude,
+                        omega,
+                        phi: 0.0,
+                    };
+                    (Some(p), value + amplitude * (omega * d).sin())
+                }
+                Segment::Polynomial { coefficients, .. } => {
+                    if coefficients.is_empty() {
+                        return Err(bad("no coefficients".into()));
+                    }
+                    if coefficients.iter().any(|c| !c.is_finite()) {
+                        return Err(bad("a coefficient is not finite".into()));
+                    }
+                    let p = Piece::polynomial(at, coefficients.clone());
+                    let v = p.eval_local(d).q;
+                    (Some(p), v)
+                }
+                Segment::SmoothStep { to, .. } => {
+                    finite("value `to`", *to)?;
+                    if d == 0.0 {
+                        (None, *to)
+                    } else {
+                        let dq = to - value;
+                        let c = vec![
+                            value,
+                            0.0,
+                            0.0,
+                            10.0 * dq / d.powi(3),
+                            -15.0 * dq / d.powi(4),
+                            6.0 * dq / d.powi(5),
+                        ];
+                        (Some(Piece::polynomial(at, c)), *to)
+                    }
+                }
+            };
+            finite("the command value at the segment's end", new_value)?;
+            if let Some(p) = piece {
+                if p.coefficients.iter().any(|c| !c.is_finite()) {
+                    return Err(bad("the segment's coefficients overflow".into()));
+                }
+                if d > 0.0 {
+                    push_piece(&mut pieces, initial, p);
+                }
+            }
+            let t_end = at + d;
+            push_piece(&mut pieces, initial, Piece::hold(t_end, new_value));
+            value = new_value;
+            end = t_end;
+        }
+        Ok(Command { initial, pieces })
+    }
+
+    /// The value before the first piece (unit).
+    pub fn initial(&self) -> f64 {
+        self.initial
+    }
+
+    /// The pieces, in time order.
+    pub fn pieces(&self) -> &[Piece] {
+        &self.pieces
+    }
+
+    /// The breakpoints t_k (s): the start times of the pieces, in increasing order.
+    pub fn breakpoints(&self) -> impl Iterator<Item = f64> + '_ {
+        self.pieces.iter().map(|p| p.t)
+    }
+
+    /// Index of the piece in force at `t` (right-continuous: at a breakpoint the later piece), or `None`
+    /// before the first piece. NaN gives `None`.
+    pub(crate) fn piece_index(&self, t: f64) -> Option<usize> {
+        self.pieces.partition_point(|p| p.t <= t).checked_sub(1)
+    }
+
+    /// The signal of piece `k` (or of the initial hold for `None`) at time `t`, extended beyond the piece.
+    pub(crate) fn eval_piece(&self, k: Option<usize>, t: f64) -> Derivs {
+        match k {
+            None => Derivs::constant(self.initial),
+            Some(k) => {
+                let p = &self.pieces[k];
+                p.eval_local(t - p.t)
+            }
+        }
+    }
+
+    /// q_c(t) (unit).
+    pub fn value(&self, t: f64) -> f64 {
+        self.eval(t).q
+    }
+
+    /// q_c and its first three derivatives at `t` (s); right-continuous (at a breakpoint, the later
+    /// piece). The derivatives are those of the pieces: the Dirac deltas that a step puts into q̇_c (and
+    /// a kink into q̈_c, ...) are ignored. NaN `t` gives NaN. Binary search; no allocation.
+    pub fn eval(&self, t: f64) -> Derivs {
+        if t.is_nan() {
+            return Derivs::NAN;
+        }
+        self.eval_piece(self.piece_index(t), t)
+    }
+
+    /// The left limit q_c(t⁻) and its derivatives: at a breakpoint, the earlier piece's end.
+    pub fn left_limit(&self, t: f64) -> Derivs {
+        if t.is_nan() {
+            return Derivs::NAN;
+        }
+        let k = self.pieces.partition_point(|p| p.t < t).checked_sub(1);
+        self.eval_piece(k, t)
+    }
+}
+
+/// Appends `p`, replacing a last piece that starts at the same instant (a zero-length piece) and skipping
+/// a hold that repeats the value already held.
+fn push_piece(pieces: &mut Vec<Piece>, initial: f64, p: Piece) {
+    if let Some(last) = pieces.last() {
+        if last.t == p.t {
+            pieces.pop();
+        }
+    }
+    let held = match pieces.last() {
+        Some(last) if last.is_constant() => Some(last.coefficients[0]),
+        Some(_) => None,
+        None => Some(initial),
+    };
+    if p.is_constant() && held == Some(p.coefficients[0]) {
+        return;
+    }
+    pieces.push(p);
+}
+
+/// Builder for a [`Command`]: chain segments, then [`CommandBuilder::build`]. Errors are reported by
+/// `build`, naming the offending segment's index (from 0) and start time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CommandBuilder {
+    initial: f64,
+    segments: Vec<Segment>,
+}
+
+impl CommandBuilder {
+    /// Appends any segment.
+    pub fn segment(mut self, s: Segment) -> Self {
+        self.segments.push(s);
+        self
+    }
+
+    /// Step to `to` (unit) at time `at` (s) ([`Segment::Step`]).
+    pub fn step(self, at: f64, to: f64) -> Self {
+        self.segment(Segment::Step { at, to })
+    }
+
+    /// Ramp with `slope` (unit/s) from the current value, from `at` (s) for `duration` (s).
+    pub fn ramp(self, at: f64, slope: f64, duration: f64) -> Self {
+        self.segment(Segment::Ramp {
+            at,
+            slope,
+            duration,
+        })
+    }
+
+    /// Ramp from the current value to `to` (unit), from `at` (s) for `duration` (s).
+    pub fn ramp_to(self, at: f64, to: f64, duration: f64) -> Self {
+        self.segment(Segment::RampTo { at, to, duration })
+    }
+
+    /// Sine of `frequency_hz` (Hz) and `amplitude` (unit) around the current value, phase 0 at `at` (s),
+    /// for `duration` (s); then hold where it ended.
+    pub fn sine(self, at: f64, frequency_hz: f64, amplitude: f64, duration: f64) -> Self {
+        self.segment(Segment::Sine {
+            at,
+            frequency: frequency_hz,
+            amplitude,
+            duration,
+        })
+    }
+
+    /// Polynomial Σ c_i (t - `at`)^i for `duration` (s) ([`Segment::Polynomial`]).
+    pub fn polynomial(self, at: f64, coefficients: &[f64], duration: f64) -> Self {
+        self.segment(Segment::Polynomial {
+            at,
+            coefficients: coefficients.to_vec(),
+            duration,
+        })
+    }
+
+    /// Hold the current value from `at` (s) ([`Segment::Hold`]).
+    pub fn hold(self, at: f64) -> Self {
+        self.segment(Segment::Hold { at })
+    }
+
+    /// C² quintic blend to `to` (unit) over `duration` (s) from `at` (s) ([`Segment::SmoothStep`]).
+    pub fn smooth_step(self, at: f64, to: f64, duration: f64) -> Self {
+        self.segment(Segment::SmoothStep { at, to, duration })
+    }
+
+    /// The segments written so far.
+    pub fn segments(&self) -> &[Segment] {
+        &self.segments
+    }
+
+    /// Validates the segments and builds the command ([`Command::from_segments`]).
+    pub fn build(self) -> Result<Command> {
+        Command::from_segments(self.initial, &self.segments)
+    }
+}
+
+/// Roughly the command of Fig. 5: steps, three ramps of slopes 6, 2, 1 rad/s, and a 1 Hz sine
+/// (shared by the tests of the filters).
+#[cfg(test)]
+pub(crate) fn fig5_like() -> Command {
+    Command::builder(0.0)
+        .step(1.0, 0.5)
+        .step(2.0, -0.5)
+        .step(2.3, 0.0)
+        .ramp(3.0, 6.0, 0.25)
+        .ramp(4.0, -2.0, 0.75)
+        .ramp(5.5, 1.0, 0.5)
+        .sine(7.0, 1.0, 1.0, 2.0)
+        .build()
+        .unwrap()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_of_the_segments() {
+        let c = fig5_like();
+        assert_eq!(c.value(-5.0), 0.0);
+        assert_eq!(c.value(0.999), 0.0);
+        assert_eq!(c.value(1.0), 0.5); // right-continuous at the step
+        assert_eq!(c.left_limit(1.0).q, 0.0);
+        assert_eq!(c.value(2.1), -0.5);
+        assert_eq!(c.value(2.5), 0.0);
+        // Ramps: exact in binary up to one rounding of slope*τ (1e-15 is a few ulps of 1.5).
+        assert!((c.value(3.125) - 0.75).abs() < 1e-15);
+        assert!((c.value(3.5) - 1.5).abs() < 1e-15);
+        assert_eq!(c.eval(3.1).qd, 6.0);
+        assert!((c.value(4.75) - 0.0).abs() < 1e-15);
+        assert!((c.value(6.0) - 0.5).abs() < 1e-15);
+        // Sine around 0.5, continuous at its start, and holding its end value (sin(2π·2) ≈ 0) afterwards.
+        assert!((c.value(7.25) - 1.5).abs() < 1e-14);
+        assert!((c.eval(7.0).qd - TAU).abs() < 1e-13);
+        assert!((c.value(20.0) - 0.5).abs() < 1e-12);
+        assert_eq!(c.eval(20.0).qd, 0.0);
+        let b: Vec<f64> = c.breakpoints().collect();
+        assert_eq!(
+            b,
+            vec![1.0, 2.0, 2.3, 3.0, 3.25, 4.0, 4.75, 5.5, 6.0, 7.0, 9.0]
+        );
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let c = Command::builder(0.2)
+            .polynomial(0.0, &[0.2, -1.0, 0.5, 3.0, -2.0], 2.0)
+            .sine(2.0, 0.7, 0.3, 3.0)
+            .build()
+            .unwrap();
+        // Central differences with h = 1e-4: truncation h²/6·|q⁽⁵⁾| ~ 1e-8·O(10), rounding eps/h ~ 1e-12;
+        // tolerance 1e-6 relative to derivative magnitudes of order 10-100.
+        let h = 1e-4;
+        for &t in &[0.3, 1.1, 1.9, 2.4, 3.7, 4.9] {
+            let d = c.eval(t);
+            let m = c.eval(t - h);
+            let p = c.eval(t + h);
+            assert!((d.qd - (p.q - m.q) / (2.0 * h)).abs() < 1e-6, "qd at {t}");
+            assert!(
+                (d.qdd - (p.qd - m.qd) / (2.0 * h)).abs() < 1e-6,
+                "qdd at {t}"
+            );
+            assert!(
+                (d.qddd - (p.qdd - m.qdd) / (2.0 * h)).abs() < 1e-5,
+                "qddd at {t}"
+            );
+        }
+    }
+
+    #[test]
+    fn smooth_step_is_c2() {
+        let c = Command::builder(0.0)
+            .smooth_step(1.0, 2.0, 0.1)
+            .build()
+            .unwrap();
+        // At both ends q, q̇, q̈ agree across the joint; tolerance: a few ulps of the polynomial's terms,
+        // which are of size |Δq|/d^k ~ 2/0.1^5 = 2e5 times τ^k ~ 1e-5·2e5 → rounding ~1e-10 on q̈.
+        for &tb in &[1.0, 1.1] {
+            let l = c.left_limit(tb);
+            let r = c.eval(tb);
+            assert!((l.q - r.q).abs() < 1e-12, "q at {tb}");
+            assert!((l.qd - r.qd).abs() < 1e-10, "qd at {tb}");
+            assert!((l.qdd - r.qdd).abs() < 1e-8, "qdd at {tb}");
+        }
+        assert!((c.value(1.05) - 1.0).abs() < 1e-12); // symmetric blend: half way at mid time
+        assert!((c.eval(1.05).qd - 1.875 * 2.0 / 0.1).abs() < 1e-9); // peak slope 1.875 Δ/d
+        assert_eq!(c.value(5.0), 2.0);
+    }
+
+    #[test]
+    fn builder_errors_name_the_segment() {
+        let e = Command::builder(0.0)
+            .ramp(1.0, 1.0, 1.0)
+            .step(1.5, 0.0)
+            .build()
+            .unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("segment 1")
+                && msg.contains("step")
+                && msg.contains("1.5")
+                && msg.contains("overlaps"),
+            "{msg}"
+        );
+        let e = Command::builder(0.0)
+            .ramp(1.0, 1.0, -1.0)
+            .build()
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("segment 0") && e.to_string().contains("duration"),
+            "{e}"
+        );
+        let e = Command::builder(0.0)
+            .step(1.0, f64::NAN)
+            .build()
+            .unwrap_err();
+        assert!(e.to_string().contains("not finite"), "{e}");
+        assert!(Command::builder(0.0)
+            .sine(0.0, f64::INFINITY, 1.0, 1.0)
+            .build()
+            .is_err());
+        assert!(Command::builder(0.0)
+            .polynomial(0.0, &[], 1.0)
+            .build()
+            .is_err());
+        assert!(Command::builder(f64::NAN).build().is_err());
+        assert!(Command::builder(0.0)
+            .ramp(0.0, 1e300, 1e300)
+            .build()
+            .is_err()); // overflows
+        assert!(matches!(
+            Command::builder(0.0).hold(f64::NAN).build(),
+            Err(Error::Command { .. })
+        ));
+        assert!(
+            Command::from_pieces(0.0, vec![Piece::hold(1.0, 1.0), Piece::hold(1.0, 2.0)]).is_err()
+        );
+    }
+
+    #[test]
+    fn gaps_holds_and_coincident_steps() {
+        // Two steps at the same instant: the later wins. Touching segments are allowed.
+        let c = Command::builder(1.0)
+            .step(1.0, 2.0)
+            .step(1.0, 3.0)
+            .ramp(1.0, 1.0, 1.0)
+            .hold(5.0)
+            .ramp(5.0, -1.0, 1.0)
+            .build()
+            .unwrap();
+        assert_eq!(c.value(1.0), 3.0);
+        assert_eq!(c.value(1.5), 3.5);
+        assert_eq!(c.value(3.0), 4.0);
+        assert_eq!(c.value(5.5), 3.5);
+        assert_eq!(c.value(9.0), 3.0);
+        assert_eq!(Command::constant(2.5).eval(7.0), Derivs::constant(2.5));
+        assert!(Command::constant(1.0).eval(f64::NAN).q.is_nan());
+    }
+
+    #[test]
+    fn segments_from_toml_and_json() {
+        let spec: CommandSpec = toml::from_str(
+            r#"
+            initial = 0.0
+            segments = [
+              { type = "smooth-step", at = 1.0, to = 0.5, duration = 0.05 },
+              { type = "ramp", at = 2.0, slope = -2.0, duration = 0.5 },
+              { type = "sine", at = 3.0, frequency = 1.0, amplitude = 1.0, duration = 2.0 },
+              { type = "polynomial", at = 6.0, coefficients = [0.0, 0.0, 1.0], duration = 1.0 },
+              { type = "hold", at = 8.0 },
+              { type = "step", at = 9.0, to = 0.0 },
+            ]
+            "#,
+        )
+        .unwrap();
+        let c = spec.build().unwrap();
+        assert!((c.value(2.5) + 0.5).abs() < 1e-15);
+        let json = serde_json::to_string(&spec).unwrap();
+        assert!(json.contains(r#""type":"smooth-step""#));
+        let back: CommandSpec = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, spec);
+        let bad = r#"{"type":"step","at":1.0,"to":2.0,"slope":3.0}"#;
+        assert!(
+            serde_json::from_str::<Segment>(bad).is_err(),
+            "unknown fields are rejected"
+        );
+    }
+}

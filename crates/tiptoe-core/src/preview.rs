@@ -1,0 +1,676 @@
+//! The acausal filter on line, for a real robot: a preview of the command over a finite horizon.
+//!
+//! A robot's high-level controller knows the movements it intends to make "in the immediate future"
+//! (§4.3). Each control tick it hands the balance controller one new sample of the command, `horizon`
+//! seconds ahead; the filter keeps the samples x_k = q_c(t + k dt), k = 0..N (N = ⌈horizon/dt⌉), and
+//! outputs q_f(t), q̇_f(t), q̈_f(t) for Eq. 39. The samples are treated as piecewise linear and the command
+//! as constant (= x_N) beyond the horizon. Over one sample interval the reverse-time filter is then exact:
+//!
+//! q_f,k = ρ q_f,k+1 + a x_k + b x_{k+1},   ρ = e^{-dt/Tc},
+//! b = Tc(1 - ρ)/dt - ρ,   a = 1 - ρ - b,   q_f,N = x_N,
+//!
+//! so q_f(t) = Σ_{k<N} ρ^k y_k + ρ^N x_N with y_k = a x_k + b x_{k+1}.
+//!
+//! Looking ahead by H captures the fraction [`coverage`] = 1 - e^{-H/Tc} of the filter's kernel: "looking
+//! ahead by 3Tc is enough to get 95% of the desired effect, and looking ahead by 4Tc gets 98%" (§4.3).
+//!
+//! # Error against the exact filter
+//!
+//! The kernel is positive with unit mass, so |q_f,preview - q_f,exact| ≤ the largest interpolation error
+//! of the samples, ≤ dt²/8 max|q̈_c| where q_c is smooth (plus dt²|Δq̇_c|/(4Tc) for each kink where q̇_c
+//! jumps by Δq̇_c, and ≈ |Δq_c| dt/Tc for each step), plus the truncation
+//! e^{-H/Tc} sup_{s≥0} |q_c(t + H + s) - q_c(t + H)|. q̇_f's error is that divided by Tc.
+//!
+//! # Cost
+//!
+//! A direct backward pass costs N operations per tick (~13 000 for 4Tc at 10 kHz). Sliding the sum by
+//! dividing by ρ each tick is unstable. Instead the segments are grouped in chunks of B ≈ √N:
+//! each complete chunk's suffix sums R_k = y_k + ρ R_{k+1} are computed once (a stable backward
+//! recursion), the chunks between the current one and the newest are summed into M (recomputed from the
+//! chunk totals whenever the current chunk changes, and otherwise only added to), and the newest,
+//! incomplete chunk is accumulated forward with tabulated powers of ρ. Then
+//!
+//! q_f = R_n + ρ^{(c+1)B - n} M + ρ^{c_b B - n} A_b + ρ^N x_N,
+//!
+//! O(1) per tick, with an O(√N) tick once per chunk (worst case ~3√N operations). Every stored sum has at
+//! most N positive-weighted terms and none is ever divided, so rounding error stays below ~N ε max|x|
+//! however long the filter runs. All memory is allocated by [`PreviewFilter::new`]; ticks allocate nothing.
+#![allow(non_snake_case)]
+
+use crate::command::Derivs;
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// The fraction 1 - e^{-horizon/Tc} of the ideal (infinite-horizon) acausal filter's effect captured by
+/// looking ahead `horizon` (s) with time constant `Tc` (s) (§4.3): 95.0% for 3Tc, 98.2% for 4Tc.
+pub fn coverage(horizon: f64, Tc: f64) -> f64 {
+    -(-horizon / Tc).exp_m1()
+}
+
+/// Settings of a [`PreviewFilter`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PreviewSettings {
+    /// Sample period of the command samples = control period (s).
+    pub dt: f64,
+    /// Time constant of the filter (s) (the natural time constant, Eq. 24).
+    pub Tc: f64,
+    /// Look-ahead (s); `None` means 4 Tc (98.2% coverage, §4.3). Rounded up to a whole number of samples.
+    #[serde(default)]
+    pub horizon: Option<f64>,
+}
+
+impl Default for PreviewSettings {
+    /// 1 kHz, Tc of the flywheel on a stick at q1 = 0 (0.319275 s, §5.1), horizon 4 Tc.
+    fn default() -> Self {
+        PreviewSettings {
+            dt: 1e-3,
+            Tc: 0.319275,
+            horizon: None,
+        }
+    }
+}
+
+/// Largest number of samples N a preview filter may hold.
+pub const MAX_PREVIEW_SAMPLES: usize = 50_000_000;
+
+/// The on-line acausal filter (see the module documentation).
+///
+/// Usage: `new`, then [`prefill`](Self::prefill) with the command over the first horizon, then each tick
+/// [`tick`](Self::tick) with the new far sample q_c(t + dt + N dt) (see
+/// [`next_sample_time`](Self::next_sample_time)) and read [`output`](Self::output).
+///
+/// Non-finite samples propagate into the output until they have left the window (at most N + 2B ticks).
+#[derive(Debug, Clone)]
+pub struct PreviewFilter {
+    dt: f64,
+    Tc: f64,
+    /// Number of sample intervals in the window.
+    N: usize,
+    /// Chunk length.
+    B: usize,
+    /// Recursion coefficients (module documentation).
+    rho: f64,
+    a: f64,
+    b: f64,
+    /// pow[j] = ρ^j, j = 0..=N + B.
+    pow: Vec<f64>,
+    /// Samples x at absolute indices n-1 ..= n+N, ring buffer (index mod len).
+    x: Vec<f64>,
+    /// Chunk suffix sums R_k by absolute segment index k, ring buffer.
+    R: Vec<f64>,
+    /// Chunk totals G_c by chunk index c, ring buffer.
+    G: Vec<f64>,
+    /// Absolute index of the current sample x_0.
+    n: usize,
+    /// Chunk containing segment n.
+    cf: usize,
+    /// First incomplete chunk (contains segment n + N, not yet in the window).
+    cb: usize,
+    /// Σ_{c=cf+1}^{cb-1} ρ^{(c - cf - 1)B} G_c.
+    M: f64,
+    /// Σ_{k=cb B}^{n+N-1} ρ^{k - cb B} y_k.
+    A_b: f64,
+    /// Time of x at absolute index 1 (s).
+    t0: f64,
+    out: Derivs,
+}
+
+/// The coefficient b = Tc(1 - ρ)/dt - ρ as a function of x = dt/Tc: (1 - e^{-x})/x - e^{-x}, by its
+/// series Σ_{n≥1} (-1)^{n+1} n xⁿ/(n+1)! for small x (the direct form cancels ~log10(2/x) digits).
+fn b_coefficient(x: f64) -> f64 {
+    if x > 0.5 {
+        return -(-x).exp_m1() / x - (-x).exp();
+    }
+    // 20 terms: the last is < 0.5²⁰·20/21! ≈ 4e-25.
+    let mut term = 1.0; // xⁿ/(n+1)! for n = 0
+    let mut sum = 0.0;
+    for n in 1..=20 {
+        term *= x / (n + 1) as f64;
+        let s = if n % 2 == 1 { 1.0 } else { -1.0 };
+        sum += s * n as f64 * term;
+    }
+    sum
+}
+
+impl PreviewFilter {
+    /// A filter with all samples zero (call [`prefill`](Self::prefill) next).
+    ///
+    /// Errors: `dt`, `Tc` or `horizon` not finite and positive, or more than [`MAX_PREVIEW_SAMPLES`].
+    pub fn new(settings: PreviewSettings) -> Result<Self> {
+        let PreviewSettings { dt, Tc, horizon } = settings;
+        let bad = |reason: String| Error::Command {
+            reason: format!("preview filter: {reason}"),
+        };
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(bad(format!(
+                "sample period dt = {dt} s must be finite and > 0"
+            )));
+        }
+        if !(Tc.is_finite() && Tc > 0.0) {
+            return Err(bad(format!(
+                "time constant Tc = {Tc} s must be finite and > 0"
+            )));
+        }
+        let H = horizon.unwrap_or(4.0 * Tc);
+        if !(H.is_finite() && H > 0.0) {
+            return Err(bad(format!("horizon = {H} s must be finite and > 0")));
+        }
+        let Nf = (H / dt * (1.0 - 4.0 * f64::EPSILON)).ceil().max(1.0); // 4ε: 0.3/0.001 is not 300.000..01
+        if Nf > MAX_PREVIEW_SAMPLES as f64 {
+            return Err(bad(format!(
+                "horizon/dt = {Nf:.0} samples exceeds {MAX_PREVIEW_SAMPLES}"
+            )));
+        }
+        let N = Nf as usize;
+        let B = ((N as f64).sqrt().round() as usize).clamp(1, N);
+        let xr = dt / Tc;
+        let rho = (-xr).exp();
+        let b = b_coefficient(xr);
+        let a = -(-xr).exp_m1() - b;
+        let mut pow = Vec::with_capacity(N + B + 1);
+        let mut p = 1.0;
+        for j in 0..=N + B {
+            // Recomputed by exp every 64 steps, so each entry is within ~64 ulps.
+            if j % 64 == 0 {
+                p = (-(j as f64) * xr).exp();
+            }
+            pow.push(p);
+            p *= rho;
+        }
+        Ok(PreviewFilter {
+            dt,
+            Tc,
+            N,
+            B,
+            rho,
+            a,
+            b,
+            pow,
+            x: vec![0.0; N + 2],
+            R: vec![0.0; N + 2 * B + 1],
+            G: vec![0.0; N / B + 3],
+            n: 1,
+            cf: 0,
+            cb: 0,
+            M: 0.0,
+            A_b: 0.0,
+            t0: 0.0,
+            out: Derivs::default(),
+        })
+    }
+
+    /// Number of sample intervals N in the window (the horizon is N dt).
+    pub fn len(&self) -> usize {
+        self.N
+    }
+
+    /// Always false: the window has at least one interval.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The horizon actually used, N dt (s).
+    pub fn horizon(&self) -> f64 {
+        self.N as f64 * self.dt
+    }
+
+    /// The sample period dt (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The time constant Tc (s).
+    pub fn Tc(&self) -> f64 {
+        self.Tc
+    }
+
+    /// ρ = e^{-dt/Tc}, the one-sample decay of the filter.
+    pub fn rho(&self) -> f64 {
+        self.rho
+    }
+
+    /// The current time t of the output (s).
+    pub fn time(&self) -> f64 {
+        self.t0 + (self.n - 1) as f64 * self.dt
+    }
+
+    /// The time whose command value the next [`tick`](Self::tick) needs: t + dt + N dt (s).
+    pub fn next_sample_time(&self) -> f64 {
+        self.t0 + (self.n + self.N) as f64 * self.dt
+    }
+
+    #[inline]
+    fn xs(&self, k: usize) -> f64 {
+        self.x[k % self.x.len()]
+    }
+
+    /// Segment value y_k = a x_k + b x_{k+1} (absolute k).
+    #[inline]
+    fn y(&self, k: usize) -> f64 {
+        self.a * self.xs(k) + self.b * self.xs(k + 1)
+    }
+
+    /// Suffix sums of chunk c from its end down to segment max(cB, lo); returns the chunk total if
+    /// the whole chunk was summed.
+    fn build_chunk(&mut self, c: usize, lo: usize) -> f64 {
+        let (start, end) = (c * self.B, (c + 1) * self.B);
+        let lo = lo.max(start);
+        let len = self.R.len();
+        let mut r = 0.0;
+        for k in (lo..end).rev() {
+            r = self.y(k) + self.rho * r;
+            self.R[k % len] = r;
+        }
+        r
+    }
+
+    /// M from the stored chunk totals, O(N/B).
+    fn recompute_M(&mut self) {
+        let g = self.G.len();
+        let mut m = 0.0;
+        for c in self.cf + 1..self.cb {
+            m += self.pow[(c - self.cf - 1) * self.B] * self.G[c % g];
+        }
+        self.M = m;
+    }
+
+    fn update_output(&mut self) {
+        let n = self.n;
+        let qf = self.R[n % self.R.len()]
+            + self.pow[(self.cf + 1) * self.B - n] * self.M
+            + self.pow[self.cb * self.B - n] * self.A_b
+            + self.pow[self.N] * self.xs(n + self.N);
+        let (xm, x0, x1) = (self.xs(n - 1), self.xs(n), self.xs(n + 1));
+        let qd = (qf - x0) / self.Tc;
+        // The piecewise-linear q_c has a kink at each sample, so q̈_f jumps there; we output the mean of
+        // its one-sided values, which uses the central difference for q̇_c. Likewise for q⃛_f.
+        let qcd = (x1 - xm) / (2.0 * self.dt);
+        let qcdd = (x1 - 2.0 * x0 + xm) / (self.dt * self.dt);
+        let qdd = (qd - qcd) / self.Tc;
+        let qddd = (qdd - qcdd) / self.Tc;
+        self.out = Derivs {
+            q: qf,
+            qd,
+            qdd,
+            qddd,
+        };
+    }
+
+    /// Fills the window from the command: x_k = `qc`(t + k dt) for k = -1..=N, and sets the current time
+    /// to `t` (s). Evaluates `qc` N + 2 times; allocates nothing.
+    pub fn prefill(&mut self, t: f64, mut qc: impl FnMut(f64) -> f64) {
+        // Absolute sample index i holds q_c(t + (i - 1) dt); the current sample is i = n = 1.
+        self.t0 = t;
+        self.n = 1;
+        let len = self.x.len();
+        for i in 0..len {
+            self.x[i % len] = qc(t + (i as f64 - 1.0) * self.dt);
+        }
+        self.rebuild();
+    }
+
+    /// Recomputes every sum from the samples (O(N)).
+    fn rebuild(&mut self) {
+        let (n, N, B) = (self.n, self.N, self.B);
+        self.cf = n / B;
+        self.cb = (n + N) / B;
+        let g = self.G.len();
+        for c in self.cf..self.cb {
+            let total = self.build_chunk(c, n);
+            self.G[c % g] = total;
+        }
+        self.recompute_M();
+        let mut acc = 0.0;
+        for k in self.cb * B..n + N {
+            acc += self.pow[k - self.cb * B] * self.y(k);
+        }
+        self.A_b = acc;
+        self.update_output();
+    }
+
+    /// Advances time by dt, taking the new far sample `x_far` = q_c(t + dt + N dt) (the value at
+    /// [`next_sample_time`](Self::next_sample_time) before the call), and updates the output.
+    /// O(1), with an O(√N) tick once every B ticks; no allocation.
+    pub fn tick(&mut self, x_far: f64) {
+        self.n += 1;
+        let (n, N, B) = (self.n, self.N, self.B);
+        let len = self.x.len();
+        self.x[(n + N) % len] = x_far;
+        // The new segment n+N-1 (from x_{n+N-1} to x_{n+N}) joins the newest chunk.
+        let k = n + N - 1;
+        self.A_b += self.pow[k - self.cb * B] * self.y(k);
+        if k + 1 == (self.cb + 1) * B {
+            // Chunk cb is complete: its suffix sums, its total, and its place in M.
+            let c = self.cb;
+            let total = self.build_chunk(c, c * B);
+            let g = self.G.len();
+            self.G[c % g] = total;
+            self.M += self.pow[(c - self.cf - 1) * B] * total;
+            self.cb += 1;
+            self.A_b = 0.0;
+        }
+        if n / B != self.cf {
+            self.cf = n / B;
+            self.recompute_M();
+        }
+        self.update_output();
+    }
+
+    /// q_f, q̇_f, q̈_f (and q⃛_f) at the current time (module documentation). q̇_f = (q_f - x_0)/Tc
+    /// exactly; q̈_f and q⃛_f use central differences of the samples for q̇_c and q̈_c, so they carry an
+    /// extra error ~dt²/6 max|q⃛_c|/Tc (and are smeared over ±dt at kinks and steps).
+    pub fn output(&self) -> Derivs {
+        self.out
+    }
+
+    /// The exact backward pass over the window, O(N): the reference the fast sums are checked against.
+    pub fn output_direct(&self) -> f64 {
+        let n = self.n;
+        let mut q = self.xs(n + self.N);
+        for k in (n..n + self.N).rev() {
+            q = self.y(k) + self.rho * q;
+        }
+        q
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::command::{Command, Piece};
+    use crate::filter::ExactFilter;
+
+    const TC: f64 = 0.319275;
+
+    #[test]
+    fn coverage_matches_the_paper() {
+        // §4.3: "3Tc is enough to get 95% of the desired effect, and 4Tc gets 98%" (to one decimal of %).
+        assert_eq!(format!("{:.1}", 100.0 * coverage(3.0 * TC, TC)), "95.0");
+        assert_eq!(format!("{:.1}", 100.0 * coverage(4.0 * TC, TC)), "98.2");
+        assert!((coverage(4.0, 1.0) - (1.0 - (-4.0f64).exp())).abs() < 1e-16);
+    }
+
+    #[test]
+    fn recursion_coefficients() {
+        // b by series and directly agree where both are accurate; a + b + ρ = 1 (a constant passes).
+        for &x in &[1e-6_f64, 1e-3, 0.1, 0.49, 0.51, 2.0] {
+            let direct = -(-x).exp_m1() / x - (-x).exp();
+            let tol = if x < 1e-2 { 1e-9 * x } else { 1e-15 };
+            assert!(
+                (b_coefficient(x) - direct).abs() < tol.max(1e-16),
+                "x = {x}"
+            );
+        }
+        let x = 1e-3_f64; // b = x/2 - x²/3 + x³/8 - x⁴/30 + ...: the series to x⁴ leaves x⁵/144 ~ 7e-18
+        assert!(
+            (b_coefficient(x) - (x / 2.0 - x * x / 3.0 + x.powi(3) / 8.0 - x.powi(4) / 30.0)).abs()
+                < 1e-17
+        );
+        let f = PreviewFilter::new(PreviewSettings {
+            dt: 1e-3,
+            Tc: TC,
+            horizon: None,
+        })
+        .unwrap();
+        assert!((f.a + f.b + f.rho - 1.0).abs() < 1e-16);
+        assert_eq!(f.len(), 1278); // ⌈4·0.319275/0.001⌉
+        let f = PreviewFilter::new(PreviewSettings {
+            dt: 1e-3,
+            Tc: 0.3,
+            horizon: Some(0.3),
+        })
+        .unwrap();
+        assert_eq!(f.len(), 300);
+    }
+
+    #[test]
+    fn bad_settings() {
+        let s = |dt, Tc, horizon| PreviewSettings { dt, Tc, horizon };
+        assert!(PreviewFilter::new(s(0.0, TC, None)).is_err());
+        assert!(PreviewFilter::new(s(1e-3, -1.0, None)).is_err());
+        assert!(PreviewFilter::new(s(1e-3, TC, Some(f64::NAN))).is_err());
+        assert!(PreviewFilter::new(s(1e-3, TC, Some(0.0))).is_err());
+        assert!(PreviewFilter::new(s(1e-12, TC, Some(1e3))).is_err());
+    }
+
+    /// Runs the filter along `c` from `t_start` for `ticks` ticks; calls `check(t, &filter)` each tick.
+    fn run(
+        c: &Command,
+        s: PreviewSettings,
+        t_start: f64,
+        ticks: usize,
+        mut check: impl FnMut(f64, &PreviewFilter),
+    ) {
+        let mut f = PreviewFilter::new(s).unwrap();
+        f.prefill(t_start, |t| c.value(t));
+        check(f.time(), &f);
+        for _ in 0..ticks {
+            let x = c.value(f.next_sample_time());
+            f.tick(x);
+            check(f.time(), &f);
+        }
+    }
+
+    #[test]
+    fn fast_sums_equal_the_direct_pass() {
+        // Every tick, across many chunk boundaries, for window sizes that are and are not multiples of B.
+        let c = crate::command::fig5_like();
+        for &(dt, h) in &[
+            (5e-3, None),
+            (1e-3, Some(0.1)),
+            (1e-2, Some(0.01)),
+            (1e-2, Some(0.02)),
+            (1e-3, Some(0.0371)),
+        ] {
+            run(
+                &c,
+                PreviewSettings {
+                    dt,
+                    Tc: TC,
+                    horizon: h,
+                },
+                -0.5,
+                (10.0 / dt) as usize,
+                |t, f| {
+                    // Both sum the same ≤ N positive terms of size ≤ 1.5 in different orders: ≤ N ε · 1.5.
+                    let e = (f.output().q - f.output_direct()).abs();
+                    assert!(e < 1e-13, "dt {dt} t {t}: {e}");
+                },
+            );
+        }
+    }
+
+    /// max|q_f,preview - q_f,exact| over a run, with the bound of the module documentation.
+    fn compare(c: &Command, dt: f64, horizon: Option<f64>, t0: f64, t1: f64, bound: f64) {
+        let exact = ExactFilter::new(c, TC).unwrap();
+        let (mut e0, mut e1) = (0.0f64, 0.0f64);
+        run(
+            c,
+            PreviewSettings {
+                dt,
+                Tc: TC,
+                horizon,
+            },
+            t0,
+            ((t1 - t0) / dt) as usize,
+            |t, f| {
+                let (p, x) = (f.output(), exact.eval(t));
+                e0 = e0.max((p.q - x.q).abs());
+                e1 = e1.max((p.qd - x.qd).abs());
+            },
+        );
+        assert!(e0 <= bound, "dt {dt}: q_f error {e0:e} > bound {bound:e}");
+        // q̇_f error = q_f error / Tc, plus the sample time rounding (t = t0 + n dt exact to 1e-15).
+        assert!(
+            e1 <= bound / TC + 1e-12,
+            "dt {dt}: q̇_f error {e1:e} > {:e}",
+            bound / TC
+        );
+    }
+
+    #[test]
+    fn agrees_with_exact_filter_on_ramps() {
+        // Ramps of slopes 6 and -2 rad/s (kinks Δq̇_c = 6, 6, 2, 2), starting at sample-unaligned times.
+        let c = Command::builder(0.0)
+            .ramp(1.0003, 6.0, 0.25)
+            .ramp(2.0, -2.0, 0.7504)
+            .build()
+            .unwrap();
+        for &dt in &[1e-3, 5e-3] {
+            // Long horizon (16 Tc, truncation e^{-16}·1.5 = 1.7e-7) to expose the interpolation term:
+            // q̈_c = 0 between kinks, so the bound is Σ_kinks dt²|Δq̇_c|/(4Tc) (+ rounding 1e-13).
+            let interp = dt * dt * (6.0 + 6.0 + 2.0 + 2.0) / (4.0 * TC);
+            compare(
+                &c,
+                dt,
+                Some(16.0 * TC),
+                -1.0,
+                5.0,
+                interp + 1.5 * (-16.0f64).exp() + 1e-13,
+            );
+            // Default 4Tc horizon: add the truncation e^{-4} × (variation of q_c beyond the horizon ≤ 1.5).
+            compare(
+                &c,
+                dt,
+                None,
+                -1.0,
+                5.0,
+                interp + 1.5 * (-4.0f64).exp() + 1e-13,
+            );
+        }
+    }
+
+    #[test]
+    fn agrees_with_exact_filter_on_sines() {
+        // A 1 Hz sine of amplitude 1 held for ever (last piece unbounded): no truncation variation beyond
+        // ±1, kink Δq̇_c = 2π at its start.
+        let w = std::f64::consts::TAU;
+        let p = Piece {
+            t: 0.50037,
+            coefficients: vec![0.2],
+            A: 1.0,
+            omega: w,
+            phi: 0.0,
+        };
+        let c = Command::from_pieces(0.2, vec![p]).unwrap();
+        for &dt in &[1e-3, 5e-3] {
+            let interp = dt * dt / 8.0 * w * w + dt * dt * w / (4.0 * TC);
+            compare(
+                &c,
+                dt,
+                Some(20.0 * TC),
+                -1.0,
+                6.0,
+                interp + 2.0 * (-20.0f64).exp() + 1e-13,
+            );
+            compare(
+                &c,
+                dt,
+                None,
+                -1.0,
+                6.0,
+                interp + 2.0 * (-4.0f64).exp() + 1e-13,
+            );
+        }
+    }
+
+    #[test]
+    fn q_dd_away_from_kinks() {
+        // Smooth command (C² smooth step, then a sine starting at zero slope via phase π/2 shift):
+        // q̈_f error ≤ (q̇_f error + dt²/6 max|q⃛_c|)/Tc.
+        let c = Command::builder(0.0)
+            .smooth_step(1.0, 0.5, 0.3)
+            .build()
+            .unwrap();
+        let exact = ExactFilter::new(&c, TC).unwrap();
+        let dt = 1e-3;
+        // Smooth step of 0.5 over 0.3 s: |q̈_c| ≤ 5.77·0.5/0.09 = 32, |q⃛_c| ≤ 60·0.5/0.027 = 1111.
+        let eq = dt * dt / 8.0 * 32.1 + 0.5 * (-12.0f64).exp();
+        let bound = (eq / TC + dt * dt / 6.0 * 1111.2) / TC;
+        let mut e2 = 0.0f64;
+        run(
+            &c,
+            PreviewSettings {
+                dt,
+                Tc: TC,
+                horizon: Some(12.0 * TC),
+            },
+            -1.0,
+            4000,
+            |t, f| {
+                e2 = e2.max((f.output().qdd - exact.eval(t).qdd).abs());
+            },
+        );
+        assert!(e2 <= bound, "q̈_f error {e2:e} > {bound:e}");
+    }
+
+    #[test]
+    fn million_ticks_without_drift() {
+        // 1e6 ticks at 1 ms (1000 s) of a 1 Hz sine: the error at the end is no larger than at the start,
+        // and the fast sums still equal the direct pass to rounding.
+        let w = std::f64::consts::TAU;
+        let p = Piece {
+            t: 0.0,
+            coefficients: vec![0.3],
+            A: 0.8,
+            omega: w,
+            phi: 0.4,
+        };
+        let c = Command::from_pieces(0.3, vec![p]).unwrap();
+        let exact = ExactFilter::new(&c, TC).unwrap();
+        let dt = 1e-3;
+        let bound = dt * dt / 8.0 * 0.8 * w * w + 1.6 * (-4.0f64).exp() + 1e-12;
+        let mut worst_late = 0.0f64;
+        let mut i = 0usize;
+        run(
+            &c,
+            PreviewSettings {
+                dt,
+                Tc: TC,
+                horizon: None,
+            },
+            1.0,
+            1_000_000,
+            |t, f| {
+                i += 1;
+                if i % 997 == 1 || i > 999_000 {
+                    let e = (f.output().q - exact.value(t)).abs();
+                    assert!(e <= bound, "tick {i}: {e:e}");
+                    if i > 999_000 {
+                        worst_late = worst_late.max(e);
+                        // Same ≤ 1278 terms in two orders: 1e-13 is ~400 ε.
+                        assert!((f.output().q - f.output_direct()).abs() < 1e-13, "tick {i}");
+                    }
+                }
+            },
+        );
+        assert_eq!(i, 1_000_001); // prefill + 1e6 ticks
+        assert!(worst_late > 0.0);
+    }
+
+    #[test]
+    fn prefill_then_constant_is_constant() {
+        let mut f = PreviewFilter::new(PreviewSettings {
+            dt: 1e-3,
+            Tc: TC,
+            horizon: None,
+        })
+        .unwrap();
+        f.prefill(0.0, |_| 0.42);
+        for _ in 0..5000 {
+            f.tick(0.42);
+            let d = f.output();
+            // a + b + ρ = 1 to 1 ulp, N terms: ~N ε relative.
+            assert!((d.q - 0.42).abs() < 1e-13 && d.qd.abs() < 1e-12 && d.qdd.abs() < 1e-11);
+        }
+        assert!((f.time() - 5.0).abs() < 1e-12);
+        // A non-finite sample poisons the output only while it is in the window.
+        f.tick(f64::NAN);
+        assert!(f.output().q.is_nan());
+        for _ in 0..(f.len() + 200) {
+            f.tick(0.42);
+        }
+        assert!((f.output().q - 0.42).abs() < 1e-13);
+    }
+}
