@@ -50,12 +50,7 @@ impl Model {
             location: String::new(),
             reason: format!("not valid TOML: {}", e.to_string().trim_end()),
         })?;
-        let json = serde_json::to_value(value).map_err(|e| Error::Syntax {
-            source_name: source.to_string(),
-            location: String::new(),
-            reason: e.to_string(),
-        })?;
-        from_value(&json, source)
+        from_value(&toml_to_json(value), source)
     }
 
     /// Parse a JSON model; `source` names it in errors.
@@ -68,6 +63,23 @@ impl Model {
         from_value(&json, source)
     }
 }
+
+/// TOML to JSON values, keeping TOML's `nan` and `inf` (which JSON cannot hold) as the marker strings
+/// that [`number`] reads back, so that `Model::new` can report them as non-finite.
+fn toml_to_json(v: toml::Value) -> Value {
+    match v {
+        toml::Value::String(s) => Value::String(s),
+        toml::Value::Integer(i) => Value::from(i),
+        toml::Value::Float(f) if f.is_finite() => Value::from(f),
+        toml::Value::Float(f) => Value::String(format!("{NON_FINITE}{f}")),
+        toml::Value::Boolean(b) => Value::Bool(b),
+        toml::Value::Datetime(d) => Value::String(d.to_string()),
+        toml::Value::Array(a) => Value::Array(a.into_iter().map(toml_to_json).collect()),
+        toml::Value::Table(t) => Value::Object(t.into_iter().map(|(k, v)| (k, toml_to_json(v))).collect()),
+    }
+}
+
+const NON_FINITE: &str = "\u{0}non-finite:";
 
 /// Levenshtein distance, for "did you mean" hints.
 fn distance(a: &str, b: &str) -> usize {
@@ -134,7 +146,10 @@ fn from_value(v: &Value, source: &str) -> Result<Model> {
 /// A number, accepting TOML integers; NaN and infinities are caught later by `Model::new` (TOML can spell
 /// them), JSON cannot produce them.
 fn number(v: &Value) -> Option<f64> {
-    v.as_f64()
+    match v {
+        Value::String(s) => s.strip_prefix(NON_FINITE).and_then(|x| x.parse().ok()),
+        _ => v.as_f64(),
+    }
 }
 
 fn body_spec(v: &Value, index: usize, source: &str) -> Result<BodySpec> {
