@@ -3,6 +3,9 @@
 //! The simulator (our own adaptive Dormand-Prince integrator), servo, sensor and actuator models,
 //! scenarios, metrics, CSV/JSON output and plots.
 #![warn(missing_docs)]
+pub mod metrics;
 pub mod ode;
 pub mod output;
 pub mod plot;
+pub mod report;
+pub mod trajectory;
