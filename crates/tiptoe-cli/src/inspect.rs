@@ -37,7 +37,13 @@ pub fn resolve(path: &Path, s: &StateArgs) -> Result<Resolved> {
         q[0] = q1;
         bq1 = Some(q1);
     }
-    Ok(Resolved { model, q, qd, motion, balanced_q1: bq1 })
+    Ok(Resolved {
+        model,
+        q,
+        qd,
+        motion,
+        balanced_q1: bq1,
+    })
 }
 
 fn num(x: f64) -> serde_json::Value {
@@ -57,7 +63,9 @@ pub fn run(path: &Path, s: &StateArgs, as_json: bool) -> Result<ExitCode> {
     let mut b = Balance::new(r.motion.n3());
     let status = b.update(model, &ws, &r.motion, qd);
     let nb = model.dof() + 1;
-    let H: Vec<Vec<f64>> = (0..nb).map(|i| (0..nb).map(|j| ws.H[(i, j)]).collect()).collect();
+    let H: Vec<Vec<f64>> = (0..nb)
+        .map(|i| (0..nb).map(|j| ws.H[(i, j)]).collect())
+        .collect();
     let C: Vec<f64> = ws.C.iter().copied().collect();
     if as_json {
         let mut out = json!({
@@ -82,21 +90,40 @@ pub fn run(path: &Path, s: &StateArgs, as_json: bool) -> Result<ExitCode> {
         }
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!("{} ({}): {} joints + the fictitious joint 0", model.name, path.display(), model.dof());
+        println!(
+            "{} ({}): {} joints + the fictitious joint 0",
+            model.name,
+            path.display(),
+            model.dof()
+        );
         if let Some(q1) = r.balanced_q1 {
             println!("--balanced: q1 = {q1:.6} rad puts the CoM above the support");
         }
         println!("q  = {}", fmt_vec(q));
         println!("q̇  = {}", fmt_vec(qd));
-        println!("mass m = {:.6} kg, CoM (c_x, c_y) = ({:.6}, {:.6}) m from the support point", sum.mass, sum.com[0], sum.com[1]);
-        println!("L = {:.6} kg m²/s, L̇ = -m g c_x = {:.6} N m, L̈ = {:.6} N m/s", b.L, b.Ld, b.Ldd);
-        println!("kinetic energy {:.6} J, potential energy {:.6} J", sum.kinetic_energy, sum.potential_energy);
+        println!(
+            "mass m = {:.6} kg, CoM (c_x, c_y) = ({:.6}, {:.6}) m from the support point",
+            sum.mass, sum.com[0], sum.com[1]
+        );
+        println!(
+            "L = {:.6} kg m²/s, L̇ = -m g c_x = {:.6} N m, L̈ = {:.6} N m/s",
+            b.L, b.Ld, b.Ldd
+        );
+        println!(
+            "kinetic energy {:.6} J, potential energy {:.6} J",
+            sum.kinetic_energy, sum.potential_energy
+        );
         println!("H (joint 0 first):");
         for row in &H {
             println!("  {}", fmt_vec(row));
         }
         println!("C = {}", fmt_vec(&C));
-        println!("balance motion W over q2..q{} = {} (y3 = joints {:?})", model.dof(), fmt_vec(&r.motion.W), r.motion.y3_joints);
+        println!(
+            "balance motion W over q2..q{} = {} (y3 = joints {:?})",
+            model.dof(),
+            fmt_vec(&r.motion.W),
+            r.motion.y3_joints
+        );
         println!("D  = {:.6e}   (Eq 13)", b.D);
         match &status {
             Ok(()) => {
@@ -106,12 +133,19 @@ pub fn run(path: &Path, s: &StateArgs, as_json: bool) -> Result<ExitCode> {
                 }
                 println!("Tc = {:.6} s   (Eq 17)", b.Tc);
                 println!("Gv = {:.6} m/rad   (Eq 24)", b.Gv);
-                println!("angular velocity gain = {:.6}   (§5.5)", b.angular_velocity_gain);
+                println!(
+                    "angular velocity gain = {:.6}   (§5.5)",
+                    b.angular_velocity_gain
+                );
             }
             Err(e) => println!("{e}"),
         }
     }
-    Ok(if status.is_ok() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if status.is_ok() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 fn fmt_vec(v: &[f64]) -> String {

@@ -1,14 +1,20 @@
 //! `tiptoe`: inspect a planar balancing robot, design its balance controller, simulate it, and reproduce
 //! the experiments of Featherstone (IJRR 2017).
 
+mod design;
 mod inspect;
+mod run;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "tiptoe", version, about = "Balance control for robots on a single point of support (Featherstone, IJRR 2017)")]
+#[command(
+    name = "tiptoe",
+    version,
+    about = "Balance control for robots on a single point of support (Featherstone, IJRR 2017)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -43,12 +49,72 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Design the balance controller by pole placement (Eqs 30-33) and analyse the closed loop.
+    Design {
+        /// The robot model file (TOML or JSON).
+        model: PathBuf,
+        #[command(flatten)]
+        state: StateArgs,
+        /// The four balance poles, e.g. -1/Tc,-20,-20,-20 (a complex entry a+bi means the pair).
+        #[arg(long, allow_hyphen_values = true)]
+        poles: String,
+        /// Up to two feedforward zeros, e.g. -20,-20 (Eq 39).
+        #[arg(long, default_value = "", allow_hyphen_values = true)]
+        zeros: String,
+        /// The two poles of the y3 motion controller.
+        #[arg(long, default_value = "-20,-20", allow_hyphen_values = true)]
+        motion_poles: String,
+        /// Report the transfer function without the acausal filter (Eq 38) instead of with it (Eq 40).
+        #[arg(long)]
+        no_filter: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Simulate one scenario file and write its trajectory, metrics, plots and resolved scenario.
+    Run {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// Output directory (default out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run every scenario of the paper's figures and write the plots and RESULTS.md.
+    Reproduce {
+        /// Output directory.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Directory of scenario files (default ./scenarios).
+        #[arg(long)]
+        scenarios: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect { model, state, json } => inspect::run(&model, &state, json),
+        Command::Design {
+            model,
+            state,
+            poles,
+            zeros,
+            motion_poles,
+            no_filter,
+            json,
+        } => {
+            let d = design::DesignArgs {
+                poles: &poles,
+                zeros: &zeros,
+                motion_poles: &motion_poles,
+                no_filter,
+            };
+            design::run(&model, &state, &d, json).map(|()| ExitCode::SUCCESS)
+        }
+        Command::Run { scenario, out } => run::run(&scenario, out).map(|()| ExitCode::SUCCESS),
+        Command::Reproduce { out, scenarios } => {
+            run::reproduce(out, scenarios).map(|()| ExitCode::SUCCESS)
+        }
     };
     match result {
         Ok(code) => code,

@@ -8,10 +8,18 @@ fn robots() -> Vec<(String, Model)> {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/");
     let mut v: Vec<(String, Model)> = ["flywheel", "double-pendulum", "triple-pendulum"]
         .iter()
-        .map(|f| (f.to_string(), Model::from_file(format!("{root}{f}.toml")).unwrap()))
+        .map(|f| {
+            (
+                f.to_string(),
+                Model::from_file(format!("{root}{f}.toml")).unwrap(),
+            )
+        })
         .collect();
     for n in [8, 32, 64] {
-        v.push((format!("chain-{n}"), Model::chain(n, 1.0 / n as f64, 1.0 / n as f64).unwrap()));
+        v.push((
+            format!("chain-{n}"),
+            Model::chain(n, 1.0 / n as f64, 1.0 / n as f64).unwrap(),
+        ));
     }
     v
 }
@@ -23,7 +31,9 @@ fn bench(c: &mut Criterion) {
         let q: Vec<f64> = (0..n).map(|i| 0.1 + 0.01 * i as f64).collect();
         let qd: Vec<f64> = (0..n).map(|i| 0.3 - 0.02 * i as f64).collect();
         let mut ws = Workspace::new(&m);
-        g.bench_function(&name, |b| b.iter(|| h_and_c(&m, &mut ws, black_box(&q), black_box(&qd))));
+        g.bench_function(&name, |b| {
+            b.iter(|| h_and_c(&m, &mut ws, black_box(&q), black_box(&qd)))
+        });
     }
     g.finish();
     let mut g = c.benchmark_group("h_and_c_and_balance");

@@ -35,13 +35,20 @@ impl BalanceMotion {
         let n = model.dof();
         if n < 2 {
             return Err(Error::Unbalanceable {
-                reason: format!("the model {:?} has no actuated joint (only joint 1): nothing can balance it", model.name),
+                reason: format!(
+                    "the model {:?} has no actuated joint (only joint 1): nothing can balance it",
+                    model.name
+                ),
             });
         }
         if W.len() != n - 1 {
             return Err(Error::InvalidState {
                 what: "balance motion W (--y2)".into(),
-                reason: format!("has {} weights; the robot has {} actuated joints (q2..q{n})", W.len(), n - 1),
+                reason: format!(
+                    "has {} weights; the robot has {} actuated joints (q2..q{n})",
+                    W.len(),
+                    n - 1
+                ),
             });
         }
         if W.iter().any(|w| !w.is_finite()) {
@@ -50,12 +57,19 @@ impl BalanceMotion {
                 reason: "weights must be finite".into(),
             });
         }
-        let pivot = W.iter().position(|&w| w != 0.0).ok_or_else(|| Error::InvalidState {
-            what: "balance motion W (--y2)".into(),
-            reason: "all weights are zero: the motion moves nothing".into(),
-        })?;
+        let pivot = W
+            .iter()
+            .position(|&w| w != 0.0)
+            .ok_or_else(|| Error::InvalidState {
+                what: "balance motion W (--y2)".into(),
+                reason: "all weights are zero: the motion moves nothing".into(),
+            })?;
         let y3_joints = (0..n - 1).filter(|&k| k != pivot).map(|k| k + 2).collect();
-        Ok(BalanceMotion { W: W.to_vec(), pivot, y3_joints })
+        Ok(BalanceMotion {
+            W: W.to_vec(),
+            pivot,
+            y3_joints,
+        })
     }
 
     /// The default: y2 = q2, y3 = (q3, ..., qn).
@@ -160,7 +174,13 @@ impl Balance {
     /// Errors where the model does not exist: D = 0 (the motion does not move the CoM, so balancing is
     /// physically impossible, §3.2) or c_y ≤ 0 (Tc is not real: the robot is not above its support).
     /// The fields are filled as far as they are defined even when an error is returned.
-    pub fn update(&mut self, model: &Model, ws: &Workspace, motion: &BalanceMotion, qd: &[f64]) -> Result<()> {
+    pub fn update(
+        &mut self,
+        model: &Model,
+        ws: &Workspace,
+        motion: &BalanceMotion,
+        qd: &[f64],
+    ) -> Result<()> {
         let H = &ws.H;
         let n = model.dof();
         let g = model.gravity;
@@ -259,7 +279,8 @@ pub fn balanced_q1(model: &Model, ws: &mut Workspace, q: &[f64]) -> Result<f64> 
     let (cx, cy) = (mx / m - sp[0], my / m - sp[1]);
     if cx.hypot(cy) <= 1e-12 {
         return Err(Error::Unbalanceable {
-            reason: "the CoM is at the support point: every q1 balances, none is unstable-upright".into(),
+            reason: "the CoM is at the support point: every q1 balances, none is unstable-upright"
+                .into(),
         });
     }
     Ok(cx.atan2(cy))

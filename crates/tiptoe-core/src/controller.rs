@@ -22,7 +22,10 @@
 
 use crate::balance::{Balance, BalanceMotion};
 use crate::command::Derivs;
-use crate::design::{gains_from_coefficients, BalanceGains, FeedforwardGains, MotionGains, PolePlacement, PoleSet, ZeroSet};
+use crate::design::{
+    gains_from_coefficients, BalanceGains, FeedforwardGains, MotionGains, PolePlacement, PoleSet,
+    ZeroSet,
+};
 use crate::model::Model;
 use crate::rnea::h_and_c;
 use crate::workspace::Workspace;
@@ -173,7 +176,10 @@ impl Controller {
             let zero = vec![0.0; n];
             h_and_c(&c.model, &mut c.ws, q, &zero);
             c.balance.update(&c.model, &c.ws, &c.motion, &zero)?;
-            c.fixed = Some(c.placement.gains(c.balance.Tc, c.balance.Y1, c.balance.Y2)?);
+            c.fixed = Some(
+                c.placement
+                    .gains(c.balance.Tc, c.balance.Y1, c.balance.Y2)?,
+            );
         }
         Ok(c)
     }
@@ -208,7 +214,10 @@ impl Controller {
     pub fn set_balance_motion(&mut self, W: &[f64]) -> Result<()> {
         let m = BalanceMotion::new(&self.model, W)?;
         if m.n3() != self.motion.n3() {
-            return Err(Error::InvalidState { what: "balance motion".into(), reason: "changes the number of y3 coordinates".into() });
+            return Err(Error::InvalidState {
+                what: "balance motion".into(),
+                reason: "changes the number of y3 coordinates".into(),
+            });
         }
         self.motion = m;
         Ok(())
@@ -223,19 +232,46 @@ impl Controller {
     /// One control tick: sensed q, q̇ (q1..qn) and the reference in, the actuated torques τ2..τn out
     /// (`tau.len() == n - 1`). Errors only where the balance model does not exist at the sensed state
     /// (D = 0), or for bad input (wrong lengths, non-finite sensor values). Allocation-free.
-    pub fn tick(&mut self, q: &[f64], qd: &[f64], r: &Reference, tau: &mut [f64]) -> Result<&Signals> {
+    pub fn tick(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        r: &Reference,
+        tau: &mut [f64],
+    ) -> Result<&Signals> {
         let n = self.model.dof();
         let n3 = self.motion.n3();
-        if q.len() != n || qd.len() != n || tau.len() != n - 1 || r.y3c.len() != n3 || r.y3d_f.len() != n3 {
-            return Err(Error::InvalidState { what: "controller tick".into(), reason: format!("expects q, q̇ of length {n}, τ of length {}, {n3} y3 references", n - 1) });
+        if q.len() != n
+            || qd.len() != n
+            || tau.len() != n - 1
+            || r.y3c.len() != n3
+            || r.y3d_f.len() != n3
+        {
+            return Err(Error::InvalidState {
+                what: "controller tick".into(),
+                reason: format!(
+                    "expects q, q̇ of length {n}, τ of length {}, {n3} y3 references",
+                    n - 1
+                ),
+            });
         }
         if let Some(k) = q.iter().chain(qd).position(|x| !x.is_finite()) {
             let (what, idx) = if k < n { ("q", k) } else { ("q̇", k - n) };
-            return Err(Error::InvalidState { what: "sensor reading".into(), reason: format!("{what}{} is {}", idx + 1, if k < n { q[idx] } else { qd[idx] }) });
+            return Err(Error::InvalidState {
+                what: "sensor reading".into(),
+                reason: format!(
+                    "{what}{} is {}",
+                    idx + 1,
+                    if k < n { q[idx] } else { qd[idx] }
+                ),
+            });
         }
         let y2ref = [r.y2f.q, r.y2f.qd, r.y2f.qdd];
         if y2ref.iter().any(|x| !x.is_finite()) {
-            return Err(Error::InvalidState { what: "reference".into(), reason: "y2f is not finite".into() });
+            return Err(Error::InvalidState {
+                what: "reference".into(),
+                reason: "y2f is not finite".into(),
+            });
         }
         let model = &self.model;
         let ws = &mut self.ws;
@@ -253,7 +289,11 @@ impl Controller {
         let gains = match self.fixed {
             Some(k) => k,
             None => {
-                let Tc = if self.last_Tc.is_finite() { self.last_Tc } else { b.Tc };
+                let Tc = if self.last_Tc.is_finite() {
+                    self.last_Tc
+                } else {
+                    b.Tc
+                };
                 let a = self.placement.coefficients(Tc)?;
                 gains_from_coefficients(&a, b.Y1, b.Y2)
             }
@@ -265,7 +305,10 @@ impl Controller {
         for k in 0..n3 {
             disturbance += b.Y3[k] * r.y3d_f[k];
         }
-        let Lddd = gains.kdd * b.Ldd + gains.kd * b.Ld + gains.kL * (b.L - disturbance / b.Y1) + gains.kq * (self.y[0] - u);
+        let Lddd = gains.kdd * b.Ldd
+            + gains.kd * b.Ld
+            + gains.kL * (b.L - disturbance / b.Y1)
+            + gains.kq * (self.y[0] - u);
         // the motion controller for y3
         let (kp, kdm) = (self.motion_gains.kp, self.motion_gains.kd);
         for k in 0..n3 {

@@ -31,22 +31,27 @@ pub fn composite_inertia(model: &Model, ws: &mut Workspace) {
         let ic = ws.IC[i];
         ws.IC[model.parent[i]] += ic;
     }
-    let h = ws.H.as_mut_slice(); // column-major: H[(r, c)] = h[r + c nb]
-    let chain = model.is_chain();
-    for i in (0..=n).rev() {
+    for i in 0..=n {
         let F = ws.IC[i].mul_motion(ws.S[i]);
         ws.F[i] = F;
-        h[i + i * nb] = ws.S[i].dot(F);
-        if chain {
-            // the ancestors of i are 0..i: column i above the diagonal is contiguous
-            let col = &mut h[i * nb..i * nb + i];
-            for (hij, s) in col.iter_mut().zip(&ws.S[..i]) {
-                *hij = s.dot(F);
+        ws.F_c.set(i, F.0);
+    }
+    let h = ws.H.as_mut_slice(); // column-major: H[(r, c)] = h[r + c nb]
+    if model.is_chain() {
+        // the descendants of joint i are i+1..=n: column i on and below the diagonal is one contiguous
+        // run of dot products H_ji = s_iᵀ F_j, and the row above the diagonal is its mirror image.
+        for i in 0..nb {
+            let (left, col) = h.split_at_mut(i * nb);
+            let (above, below) = col[..nb].split_at_mut(i);
+            ws.F_c.dots(ws.S[i].0, i, below);
+            for (hji, col_j) in above.iter_mut().zip(left.chunks_exact(nb)) {
+                *hji = col_j[i];
             }
-            for j in 0..i {
-                h[i + j * nb] = h[j + i * nb];
-            }
-        } else {
+        }
+    } else {
+        for i in (0..=n).rev() {
+            let F = ws.F[i];
+            h[i + i * nb] = ws.S[i].dot(F);
             let mut j = i;
             while j != 0 {
                 j = model.parent[j];

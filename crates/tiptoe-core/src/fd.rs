@@ -11,7 +11,13 @@ use crate::{Error, Result};
 
 /// q̈1..q̈n for joint forces `tau` (τ1..τn; τ1 is normally 0, the passive joint), into `ws.qdd`.
 /// Also leaves H and C of this state in the workspace.
-pub fn forward_dynamics<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<&'w [f64]> {
+pub fn forward_dynamics<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<&'w [f64]> {
     h_and_c(model, ws, q, qd);
     let n = model.dof();
     for i in 0..n {

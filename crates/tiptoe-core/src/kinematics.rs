@@ -31,16 +31,32 @@ pub fn position_kinematics(model: &Model, ws: &mut Workspace, q: &[f64]) {
         let ((c, s), o, axis) = match model.joint[i] {
             Joint::Revolute => {
                 let (sq, cq) = qi.sin_cos();
-                ((cj * cq - sj * sq, sj * cq + cj * sq), pj, Motion([1.0, pj[1], -pj[0]]))
+                (
+                    (cj * cq - sj * sq, sj * cq + cj * sq),
+                    pj,
+                    Motion([1.0, pj[1], -pj[0]]),
+                )
             }
-            Joint::PrismaticX => ((cj, sj), [pj[0] + qi * cj, pj[1] + qi * sj], Motion([0.0, cj, sj])),
-            Joint::PrismaticY => ((cj, sj), [pj[0] - qi * sj, pj[1] + qi * cj], Motion([0.0, -sj, cj])),
+            Joint::PrismaticX => (
+                (cj, sj),
+                [pj[0] + qi * cj, pj[1] + qi * sj],
+                Motion([0.0, cj, sj]),
+            ),
+            Joint::PrismaticY => (
+                (cj, sj),
+                [pj[0] - qi * sj, pj[1] + qi * cj],
+                Motion([0.0, -sj, cj]),
+            ),
         };
         ws.cs[i] = (c, s);
         ws.origin[i] = o;
         ws.S[i] = axis;
         let c_b = rotate(c, s, model.com[i]);
-        ws.I[i] = Inertia::from_com(model.mass[i], [o[0] + c_b[0], o[1] + c_b[1]], model.inertia[i]);
+        ws.I[i] = Inertia::from_com(
+            model.mass[i],
+            [o[0] + c_b[0], o[1] + c_b[1]],
+            model.inertia[i],
+        );
     }
 }
 

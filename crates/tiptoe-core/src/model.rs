@@ -71,7 +71,14 @@ pub struct BodySpec {
 
 impl BodySpec {
     /// A revolute link of the given mass, CoM and inertia, attached at `at` of `parent`.
-    pub fn revolute(name: &str, parent: &str, at: [f64; 2], mass: f64, com: [f64; 2], inertia: f64) -> BodySpec {
+    pub fn revolute(
+        name: &str,
+        parent: &str,
+        at: [f64; 2],
+        mass: f64,
+        com: [f64; 2],
+        inertia: f64,
+    ) -> BodySpec {
         BodySpec {
             name: name.to_string(),
             parent: parent.to_string(),
@@ -133,7 +140,9 @@ impl Model {
             )));
         }
         if bodies.is_empty() {
-            return Err(model_err("the model has no bodies; add a [[body]] with parent = \"ground\"".into()));
+            return Err(model_err(
+                "the model has no bodies; add a [[body]] with parent = \"ground\"".into(),
+            ));
         }
         let n = bodies.len();
         let mut m = Model {
@@ -166,7 +175,10 @@ impl Model {
                 return Err(bad("name", "must not be empty".into()));
             }
             if b.name == GROUND {
-                return Err(bad("name", "\"ground\" is reserved for the fixed base".into()));
+                return Err(bad(
+                    "name",
+                    "\"ground\" is reserved for the fixed base".into(),
+                ));
             }
             if m.names[1..].iter().any(|x| x == &b.name) {
                 return Err(bad("name", "another body already has this name".into()));
@@ -197,7 +209,13 @@ impl Model {
                     format!("parent {:?} comes after this body (it is body {}); list parents before their children", b.parent, p + 1),
                 ));
             } else {
-                return Err(bad("parent", format!("unknown parent {:?} (not \"ground\" nor a body named earlier)", b.parent)));
+                return Err(bad(
+                    "parent",
+                    format!(
+                        "unknown parent {:?} (not \"ground\" nor a body named earlier)",
+                        b.parent
+                    ),
+                ));
             };
             for (field, v) in [
                 ("at", b.at[0]),
@@ -221,7 +239,13 @@ impl Model {
                 return Err(bad("mass", format!("must be ≥ 0 kg, got {}", b.mass)));
             }
             if b.inertia < 0.0 {
-                return Err(bad("inertia", format!("must be ≥ 0 kg m² (inertia about the CoM), got {}", b.inertia)));
+                return Err(bad(
+                    "inertia",
+                    format!(
+                        "must be ≥ 0 kg m² (inertia about the CoM), got {}",
+                        b.inertia
+                    ),
+                ));
             }
             m.parent[i] = parent;
             m.joint[i] = b.joint;
@@ -236,7 +260,8 @@ impl Model {
         }
         if on_ground != Some(1) {
             return Err(model_err(match on_ground {
-                None => "no body stands on the ground: the first body needs parent = \"ground\"".to_string(),
+                None => "no body stands on the ground: the first body needs parent = \"ground\""
+                    .to_string(),
                 Some(_) => "the body on the ground must be the first body in the file".to_string(),
             }));
         }
@@ -269,7 +294,11 @@ impl Model {
         (1..=self.dof())
             .map(|i| BodySpec {
                 name: self.names[i].clone(),
-                parent: if self.parent[i] == 0 { GROUND.to_string() } else { self.names[self.parent[i]].clone() },
+                parent: if self.parent[i] == 0 {
+                    GROUND.to_string()
+                } else {
+                    self.names[self.parent[i]].clone()
+                },
                 joint: self.joint[i],
                 at: self.at[i],
                 angle: self.angle[i],
@@ -286,7 +315,12 @@ impl Model {
         if v.len() != self.dof() {
             return Err(Error::InvalidState {
                 what: what.to_string(),
-                reason: format!("has {} entries, the model {:?} has {} joints", v.len(), self.name, self.dof()),
+                reason: format!(
+                    "has {} entries, the model {:?} has {} joints",
+                    v.len(),
+                    self.name,
+                    self.dof()
+                ),
             });
         }
         if let Some(k) = v.iter().position(|x| !x.is_finite()) {
@@ -303,7 +337,11 @@ impl Model {
     pub fn chain(n: usize, length: f64, mass: f64) -> Result<Model> {
         let bodies: Vec<BodySpec> = (1..=n)
             .map(|i| {
-                let parent = if i == 1 { GROUND.to_string() } else { format!("link{}", i - 1) };
+                let parent = if i == 1 {
+                    GROUND.to_string()
+                } else {
+                    format!("link{}", i - 1)
+                };
                 let mut b = BodySpec::revolute(
                     &format!("link{i}"),
                     &parent,
@@ -316,7 +354,12 @@ impl Model {
                 b
             })
             .collect();
-        Model::new(&format!("{n}-link chain"), 9.81, &bodies, "<chain generator>")
+        Model::new(
+            &format!("{n}-link chain"),
+            9.81,
+            &bodies,
+            "<chain generator>",
+        )
     }
 
     /// A random kinematic tree of n bodies, reproducible from `seed` (ChaCha8): each body's parent is a
@@ -326,7 +369,11 @@ impl Model {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut bodies = Vec::with_capacity(n);
         for i in 1..=n {
-            let parent = if i == 1 { GROUND.to_string() } else { format!("b{}", rng.gen_range(1..i)) };
+            let parent = if i == 1 {
+                GROUND.to_string()
+            } else {
+                format!("b{}", rng.gen_range(1..i))
+            };
             let joint = if i == 1 {
                 Joint::Revolute
             } else {
@@ -341,7 +388,11 @@ impl Model {
                 name: format!("b{i}"),
                 parent,
                 joint,
-                at: if i == 1 { [0.0, 0.0] } else { [u(-0.5, 0.5), u(-0.5, 0.5)] },
+                at: if i == 1 {
+                    [0.0, 0.0]
+                } else {
+                    [u(-0.5, 0.5), u(-0.5, 0.5)]
+                },
                 angle: u(-1.0, 1.0),
                 mass: u(0.1, 2.0),
                 com: [u(-0.4, 0.4), u(-0.4, 0.4)],
@@ -349,6 +400,11 @@ impl Model {
                 tip: None,
             });
         }
-        Model::new(&format!("random tree {n} (seed {seed})"), 9.81, &bodies, "<random tree generator>")
+        Model::new(
+            &format!("random tree {n} (seed {seed})"),
+            9.81,
+            &bodies,
+            "<random tree generator>",
+        )
     }
 }

@@ -25,7 +25,9 @@ use serde_json::Value;
 use std::path::Path;
 
 const TOP_KEYS: &[&str] = &["name", "gravity", "body", "description"];
-const BODY_KEYS: &[&str] = &["name", "parent", "joint", "at", "angle", "mass", "com", "inertia", "tip"];
+const BODY_KEYS: &[&str] = &[
+    "name", "parent", "joint", "at", "angle", "mass", "com", "inertia", "tip",
+];
 
 impl Model {
     /// Read a model file (`.json` is read as JSON, anything else as TOML).
@@ -36,7 +38,10 @@ impl Model {
             reason: e.to_string(),
         })?;
         let source = path.display().to_string();
-        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
             Model::from_json_str(&text, &source)
         } else {
             Model::from_toml_str(&text, &source)
@@ -75,7 +80,9 @@ fn toml_to_json(v: toml::Value) -> Value {
         toml::Value::Boolean(b) => Value::Bool(b),
         toml::Value::Datetime(d) => Value::String(d.to_string()),
         toml::Value::Array(a) => Value::Array(a.into_iter().map(toml_to_json).collect()),
-        toml::Value::Table(t) => Value::Object(t.into_iter().map(|(k, v)| (k, toml_to_json(v))).collect()),
+        toml::Value::Table(t) => {
+            Value::Object(t.into_iter().map(|(k, v)| (k, toml_to_json(v))).collect())
+        }
     }
 }
 
@@ -90,7 +97,9 @@ fn distance(a: &str, b: &str) -> usize {
         row[0] = i + 1;
         for (j, &cb) in b.iter().enumerate() {
             let cur = row[j + 1];
-            row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(row[j + 1] + 1);
+            row[j + 1] = (prev + usize::from(ca != cb))
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
             prev = cur;
         }
     }
@@ -125,16 +134,36 @@ fn from_value(v: &Value, source: &str) -> Result<Model> {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "robot".into()),
         Some(Value::String(s)) => s.clone(),
-        Some(other) => return Err(syntax(String::new(), format!("`name` must be a string, got {other}"))),
+        Some(other) => {
+            return Err(syntax(
+                String::new(),
+                format!("`name` must be a string, got {other}"),
+            ))
+        }
     };
     let gravity = match top.get("gravity") {
         None => 9.81,
-        Some(g) => number(g).ok_or_else(|| syntax(String::new(), format!("`gravity` must be a number, got {g}")))?,
+        Some(g) => number(g).ok_or_else(|| {
+            syntax(
+                String::new(),
+                format!("`gravity` must be a number, got {g}"),
+            )
+        })?,
     };
     let bodies = match top.get("body") {
         Some(Value::Array(a)) => a,
-        None => return Err(syntax(String::new(), "no bodies: add [[body]] tables".into())),
-        Some(_) => return Err(syntax(String::new(), "`body` must be an array of tables ([[body]])".into())),
+        None => {
+            return Err(syntax(
+                String::new(),
+                "no bodies: add [[body]] tables".into(),
+            ))
+        }
+        Some(_) => {
+            return Err(syntax(
+                String::new(),
+                "`body` must be an array of tables ([[body]])".into(),
+            ))
+        }
     };
     let mut specs = Vec::with_capacity(bodies.len());
     for (k, b) in bodies.iter().enumerate() {
@@ -189,11 +218,16 @@ fn body_spec(v: &Value, index: usize, source: &str) -> Result<BodySpec> {
         match obj.get(field) {
             None => Ok(None),
             Some(Value::Array(a)) if a.len() == 2 => {
-                let x = number(&a[0]).ok_or_else(|| bad(field, format!("x must be a number, got {}", a[0])))?;
-                let y = number(&a[1]).ok_or_else(|| bad(field, format!("y must be a number, got {}", a[1])))?;
+                let x = number(&a[0])
+                    .ok_or_else(|| bad(field, format!("x must be a number, got {}", a[0])))?;
+                let y = number(&a[1])
+                    .ok_or_else(|| bad(field, format!("y must be a number, got {}", a[1])))?;
                 Ok(Some([x, y]))
             }
-            Some(other) => Err(bad(field, format!("must be a pair [x, y] of numbers, got {other}"))),
+            Some(other) => Err(bad(
+                field,
+                format!("must be a pair [x, y] of numbers, got {other}"),
+            )),
         }
     };
     let name_s = string("name")?;
@@ -240,7 +274,9 @@ inertia = 0.25
 "#;
 
     fn err(text: &str) -> String {
-        Model::from_toml_str(text, "robot.toml").unwrap_err().to_string()
+        Model::from_toml_str(text, "robot.toml")
+            .unwrap_err()
+            .to_string()
     }
 
     #[test]
@@ -248,7 +284,10 @@ inertia = 0.25
         let m = Model::from_toml_str(GOOD, "robot.toml").unwrap();
         assert_eq!(m.dof(), 2);
         assert_eq!(m.parent[2], 1);
-        let json = serde_json::to_string(&serde_json::to_value(toml::from_str::<toml::Value>(GOOD).unwrap()).unwrap()).unwrap();
+        let json = serde_json::to_string(
+            &serde_json::to_value(toml::from_str::<toml::Value>(GOOD).unwrap()).unwrap(),
+        )
+        .unwrap();
         let mj = Model::from_json_str(&json, "robot.json").unwrap();
         assert_eq!(mj.mass, m.mass);
         assert_eq!(mj.at, m.at);
@@ -257,15 +296,47 @@ inertia = 0.25
     #[test]
     fn each_mistake_is_named() {
         let cases: &[(&str, &str, &[&str])] = &[
-            ("mass = 1.0\ninertia = 0.25", "mass = -1.0\ninertia = 0.25", &["robot.toml", "body 2", "flywheel", "mass", "-1"]),
+            (
+                "mass = 1.0\ninertia = 0.25",
+                "mass = -1.0\ninertia = 0.25",
+                &["robot.toml", "body 2", "flywheel", "mass", "-1"],
+            ),
             ("inertia = 0.25", "inertia = -0.25", &["body 2", "inertia"]),
-            ("inertia = 0.25", "inertia = nan", &["body 2", "inertia", "finite"]),
-            ("inertia = 0.25", "inertai = 0.25", &["body 2", "inertai", "did you mean `inertia`"]),
-            ("parent = \"stick\"", "parent = \"stik\"", &["body 2", "parent", "unknown parent"]),
-            ("parent = \"stick\"", "parent = \"ground\"", &["body 2", "second body on the ground"]),
-            ("joint = \"revolute\"\nat", "joint = \"hinge\"\nat", &["body 2", "joint", "unknown joint type \"hinge\""]),
-            ("mass = 1.0\ninertia", "mass = \"heavy\"\ninertia", &["body 2", "mass", "must be a number"]),
-            ("name = \"flywheel on", "nam = \"flywheel on", &["robot.toml", "unknown key `nam`"]),
+            (
+                "inertia = 0.25",
+                "inertia = nan",
+                &["body 2", "inertia", "finite"],
+            ),
+            (
+                "inertia = 0.25",
+                "inertai = 0.25",
+                &["body 2", "inertai", "did you mean `inertia`"],
+            ),
+            (
+                "parent = \"stick\"",
+                "parent = \"stik\"",
+                &["body 2", "parent", "unknown parent"],
+            ),
+            (
+                "parent = \"stick\"",
+                "parent = \"ground\"",
+                &["body 2", "second body on the ground"],
+            ),
+            (
+                "joint = \"revolute\"\nat",
+                "joint = \"hinge\"\nat",
+                &["body 2", "joint", "unknown joint type \"hinge\""],
+            ),
+            (
+                "mass = 1.0\ninertia",
+                "mass = \"heavy\"\ninertia",
+                &["body 2", "mass", "must be a number"],
+            ),
+            (
+                "name = \"flywheel on",
+                "nam = \"flywheel on",
+                &["robot.toml", "unknown key `nam`"],
+            ),
         ];
         for (from, to, needles) in cases {
             assert!(GOOD.contains(from), "{from}");
@@ -299,10 +370,17 @@ mass = 1
         assert!(msg.contains("comes after this body"), "{msg}");
         assert!(msg.contains("body 2"), "{msg}");
         let msg = err("[[body]\nname = ");
-        assert!(msg.contains("robot.toml") && msg.contains("not valid TOML"), "{msg}");
-        let msg = Model::from_json_str("{\"body\": [{\"name\": 3}]}", "r.json").unwrap_err().to_string();
+        assert!(
+            msg.contains("robot.toml") && msg.contains("not valid TOML"),
+            "{msg}"
+        );
+        let msg = Model::from_json_str("{\"body\": [{\"name\": 3}]}", "r.json")
+            .unwrap_err()
+            .to_string();
         assert!(msg.contains("r.json") && msg.contains("name"), "{msg}");
-        let e = Model::from_file("/nonexistent/robot.toml").unwrap_err().to_string();
+        let e = Model::from_file("/nonexistent/robot.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("/nonexistent/robot.toml"), "{e}");
     }
 }

@@ -19,7 +19,13 @@ use crate::workspace::Workspace;
 use nalgebra::DVector;
 
 /// Inverse dynamics τ = H q̈ + C (n+1 entries, joint 0 first) into `ws.tau`. `q`, `qd`, `qdd` are q1..qn.
-pub fn rnea<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], qd: &[f64], qdd: &[f64]) -> &'w DVector<f64> {
+pub fn rnea<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+) -> &'w DVector<f64> {
     position_kinematics(model, ws, q);
     velocity_kinematics(model, ws, qd);
     newton_euler(model, ws, qd, Some(qdd), model.gravity);
@@ -41,7 +47,13 @@ pub fn h_and_c(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64]) {
 }
 
 /// The passes of the RNEA after the kinematics; `qdd = None` means q̈ = 0.
-pub(crate) fn newton_euler(model: &Model, ws: &mut Workspace, qd: &[f64], qdd: Option<&[f64]>, g: f64) {
+pub(crate) fn newton_euler(
+    model: &Model,
+    ws: &mut Workspace,
+    qd: &[f64],
+    qdd: Option<&[f64]>,
+    g: f64,
+) {
     let n = model.dof();
     ws.a[0] = Motion([0.0, 0.0, g]);
     ws.f[0] = Default::default();

@@ -155,6 +155,48 @@ impl AddAssign for Inertia {
     }
 }
 
+/// Many planar vectors stored by component (structure of arrays: all first components, all x, all y),
+/// so that a loop of dot products over a run of them compiles to SIMD instructions.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Components {
+    /// First components (ω of a motion, n of a force).
+    pub w: Vec<f64>,
+    /// x components.
+    pub x: Vec<f64>,
+    /// y components.
+    pub y: Vec<f64>,
+}
+
+impl Components {
+    /// `len` zero vectors.
+    pub fn zeros(len: usize) -> Components {
+        Components {
+            w: vec![0.0; len],
+            x: vec![0.0; len],
+            y: vec![0.0; len],
+        }
+    }
+
+    /// Store vector `i`.
+    #[inline(always)]
+    pub fn set(&mut self, i: usize, v: [f64; 3]) {
+        self.w[i] = v[0];
+        self.x[i] = v[1];
+        self.y[i] = v[2];
+    }
+
+    /// `out[k] = u · v_{start+k}` for every k: the scalar products of `u` with a run of the stored vectors
+    /// (summed in the order w, x, y, as [`Motion::dot`] does, so the results are bit-for-bit the same).
+    #[inline(always)]
+    pub fn dots(&self, u: [f64; 3], start: usize, out: &mut [f64]) {
+        let run = start..start + out.len();
+        let (w, x, y) = (&self.w[run.clone()], &self.x[run.clone()], &self.y[run]);
+        for (((o, w), x), y) in out.iter_mut().zip(w).zip(x).zip(y) {
+            *o = w * u[0] + x * u[1] + y * u[2];
+        }
+    }
+}
+
 /// Rotate a 2-vector by the angle whose cosine and sine are `c`, `s`.
 #[inline(always)]
 pub fn rotate(c: f64, s: f64, v: [f64; 2]) -> [f64; 2] {

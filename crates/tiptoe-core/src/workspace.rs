@@ -3,13 +3,15 @@
 #![allow(non_snake_case)]
 
 use crate::model::Model;
-use crate::spatial::{Force, Inertia, Motion};
+use crate::spatial::{Components, Force, Inertia, Motion};
 use nalgebra::{DMatrix, DVector};
 
 /// Buffers for the dynamics algorithms, indexed like the model (0 = the fictitious joint 0).
 /// All spatial quantities are in world coordinates with the origin at the ground frame's origin.
 #[derive(Clone, Debug)]
 pub struct Workspace {
+    /// Absolute angle of each body frame (rad).
+    pub theta: Vec<f64>,
     /// Cosine and sine of each body frame's absolute angle.
     pub cs: Vec<(f64, f64)>,
     /// World position of each body frame's origin (m).
@@ -22,6 +24,8 @@ pub struct Workspace {
     pub IC: Vec<Inertia>,
     /// `I^c_i s_i` (CRBA); its x component is `H_0i`, the x momentum per unit `q̇_i`.
     pub F: Vec<Force>,
+    /// `F` again, stored by component for the CRBA's vectorised dot products.
+    pub F_c: Components,
     /// Body velocities.
     pub v: Vec<Motion>,
     /// Body accelerations (RNEA), including the fictitious gravity acceleration of the base.
@@ -45,12 +49,14 @@ impl Workspace {
     pub fn new(model: &Model) -> Workspace {
         let nb = model.dof() + 1;
         Workspace {
+            theta: vec![0.0; nb],
             cs: vec![(1.0, 0.0); nb],
             origin: vec![[0.0; 2]; nb],
             S: vec![Motion::ZERO; nb],
             I: vec![Inertia::default(); nb],
             IC: vec![Inertia::default(); nb],
             F: vec![Force::default(); nb],
+            F_c: Components::zeros(nb),
             v: vec![Motion::ZERO; nb],
             a: vec![Motion::ZERO; nb],
             f: vec![Force::default(); nb],

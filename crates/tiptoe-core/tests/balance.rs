@@ -33,7 +33,11 @@ fn flywheel_values_of_section_5() {
         assert!((b.Tc - 1.0 / (9.81 * c).sqrt()).abs() < 1e-12);
         if q1 == 0.0 {
             assert!((b.Tc - 0.319275).abs() < 5e-7, "Tc {}", b.Tc);
-            assert!((b.angular_velocity_gain + 1.0 / 6.0).abs() < 1e-12, "{}", b.angular_velocity_gain);
+            assert!(
+                (b.angular_velocity_gain + 1.0 / 6.0).abs() < 1e-12,
+                "{}",
+                b.angular_velocity_gain
+            );
         }
         // Eq 20 and Eq 25 tie the gains to Tc and Gv
         assert!((b.Tc * b.Tc + b.Y2 / b.Y1).abs() < 1e-12);
@@ -80,14 +84,20 @@ fn triple_pendulum_tc_and_the_y2_redefinition() {
 fn ill_posed_balance_is_an_error_not_nan() {
     let m = model("triple-pendulum.toml");
     // a CoM below the support: c_y < 0, Tc imaginary
-    let e = balance_at(&m, &[3.0, 0.0, 0.0], &[1.0, 0.0]).unwrap_err().to_string();
+    let e = balance_at(&m, &[3.0, 0.0, 0.0], &[1.0, 0.0])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("c_y") && e.contains("Tc is not real"), "{e}");
     // a motion that does not move the CoM: a massless-tip wheel spinning about its own CoM
     let text = "[[body]]\nname='s'\nparent='ground'\njoint='revolute'\nmass=1\ncom=[0,0.5]\n[[body]]\nname='w'\nparent='s'\njoint='revolute'\nat=[0,0.5]\nmass=0\ninertia=0\n";
     let m2 = Model::from_toml_str(text, "<t>").unwrap();
-    let e = balance_at(&m2, &[0.0, 0.0], &[1.0]).unwrap_err().to_string();
+    let e = balance_at(&m2, &[0.0, 0.0], &[1.0])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("D =") && e.contains("cannot balance"), "{e}");
-    let e = balance_at(&m, &[0.0; 3], &[0.0, 0.0]).unwrap_err().to_string();
+    let e = balance_at(&m, &[0.0; 3], &[0.0, 0.0])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("all weights are zero"), "{e}");
     let e = balance_at(&m, &[0.0; 3], &[1.0]).unwrap_err().to_string();
     assert!(e.contains("2 actuated joints"), "{e}");

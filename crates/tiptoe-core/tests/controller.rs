@@ -6,7 +6,9 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use tiptoe_core::command::Derivs;
 use tiptoe_core::design::{MotionGains, PoleSet, ZeroSet};
-use tiptoe_core::{forward_dynamics, rnea, Controller, ControllerSettings, GainSchedule, Model, Reference};
+use tiptoe_core::{
+    forward_dynamics, rnea, Controller, ControllerSettings, GainSchedule, Model, Reference,
+};
 
 /// Counts the allocations of the current thread only (tests run in parallel threads).
 struct Counting;
@@ -43,26 +45,58 @@ fn settings(poles: &str, zeros: &str, W: Option<Vec<f64>>) -> ControllerSettings
 
 #[test]
 fn tick_solves_eq49_exactly() {
-    for (file, W) in [("flywheel.toml", None), ("triple-pendulum.toml", Some(vec![1.0, -1.0])), ("triple-pendulum.toml", None)] {
+    for (file, W) in [
+        ("flywheel.toml", None),
+        ("triple-pendulum.toml", Some(vec![1.0, -1.0])),
+        ("triple-pendulum.toml", None),
+    ] {
         let m = model(file);
         let n = m.dof();
-        let mut c = Controller::new(m.clone(), &settings("-1/Tc,-20,-20,-20", "-20,-20", W)).unwrap();
+        let mut c =
+            Controller::new(m.clone(), &settings("-1/Tc,-20,-20,-20", "-20,-20", W)).unwrap();
         let q: Vec<f64> = (0..n).map(|i| 0.05 + 0.2 * i as f64).collect();
         let qd: Vec<f64> = (0..n).map(|i| 0.3 - 0.25 * i as f64).collect();
-        let y3c = vec![Derivs { q: 0.3, qd: 0.1, qdd: -0.2, qddd: 0.0 }; n - 2];
+        let y3c = vec![
+            Derivs {
+                q: 0.3,
+                qd: 0.1,
+                qdd: -0.2,
+                qddd: 0.0
+            };
+            n - 2
+        ];
         let y3d_f = vec![0.05; n - 2];
-        let r = Reference { y2f: Derivs { q: 0.2, qd: 0.4, qdd: -1.0, qddd: 0.0 }, y3c: &y3c, y3d_f: &y3d_f };
+        let r = Reference {
+            y2f: Derivs {
+                q: 0.2,
+                qd: 0.4,
+                qdd: -1.0,
+                qddd: 0.0,
+            },
+            y3c: &y3c,
+            y3d_f: &y3d_f,
+        };
         let mut tau = vec![0.0; n - 1];
         let s = *c.tick(&q, &qd, &r, &mut tau).unwrap();
         // apply the torques to the same model: the accelerations are the ones the controller planned
         let mut ws = tiptoe_core::Workspace::new(&m);
         let full: Vec<f64> = std::iter::once(0.0).chain(tau.iter().copied()).collect();
-        let qdd = forward_dynamics(&m, &mut ws, &q, &qd, &full).unwrap().to_vec();
+        let qdd = forward_dynamics(&m, &mut ws, &q, &qd, &full)
+            .unwrap()
+            .to_vec();
         // and the horizontal ground force is τ0 = -L⃛/g (Eq 34/49). Solving a 4×4 SPD system with
         // condition number < 1e4: 1e-9 relative to the O(10²) accelerations is safe.
-        assert!((qdd[0] - s.q1dd).abs() < 1e-9 * (1.0 + s.q1dd.abs()), "{file}: q̈1 {} vs {}", qdd[0], s.q1dd);
+        assert!(
+            (qdd[0] - s.q1dd).abs() < 1e-9 * (1.0 + s.q1dd.abs()),
+            "{file}: q̈1 {} vs {}",
+            qdd[0],
+            s.q1dd
+        );
         let tau_full = rnea(&m, &mut ws, &q, &qd, &qdd).clone();
-        assert!((tau_full[0] + s.Lddd / m.gravity).abs() < 1e-8 * (1.0 + s.Lddd.abs()), "{file}: τ0");
+        assert!(
+            (tau_full[0] + s.Lddd / m.gravity).abs() < 1e-8 * (1.0 + s.Lddd.abs()),
+            "{file}: τ0"
+        );
         assert!(tau_full[1].abs() < 1e-9, "joint 1 is passive");
         // y3 accelerations are the motion controller's: ÿ3 = ÿ3c + kd(ẏ3c - ẏ3) + kp(y3c - y3)
         if n == 3 {
@@ -72,7 +106,11 @@ fn tick_solves_eq49_exactly() {
             let mut ydd = [0.0; 2];
             c.balance_motion().y_from_qa(&qdd[1..], &mut ydd);
             let want = -0.2 + 40.0 * (0.1 - yd[1]) + 400.0 * (0.3 - y[1]);
-            assert!((ydd[1] - want).abs() < 1e-8 * (1.0 + want.abs()), "{file}: ÿ3 {} vs {want}", ydd[1]);
+            assert!(
+                (ydd[1] - want).abs() < 1e-8 * (1.0 + want.abs()),
+                "{file}: ÿ3 {} vs {want}",
+                ydd[1]
+            );
             assert!((ydd[0] - s.y2dd).abs() < 1e-8 * (1.0 + s.y2dd.abs()));
         }
     }
@@ -83,7 +121,11 @@ fn flywheel_gains_and_feedforward_of_the_paper() {
     let m = model("flywheel.toml");
     let mut c = Controller::new(m, &settings("-1/Tc,-20,-20,-20", "-20,-20", None)).unwrap();
     let mut tau = [0.0];
-    let r = Reference { y2f: Derivs::constant(0.0), y3c: &[], y3d_f: &[] };
+    let r = Reference {
+        y2f: Derivs::constant(0.0),
+        y3c: &[],
+        y3d_f: &[],
+    };
     let s = *c.tick(&[0.0, 0.0], &[0.0, 0.0], &r, &mut tau).unwrap();
     let tc: f64 = 1.0 / 9.81f64.sqrt();
     let p = 1.0 / tc;
@@ -95,18 +137,34 @@ fn flywheel_gains_and_feedforward_of_the_paper() {
     assert!((s.kd - (-a2 + a0 * y2 / y1)).abs() < 1e-9 * a2);
     assert!((s.kL + a1).abs() < 1e-9 * a1);
     assert!((s.kq + a0 / y1).abs() < 1e-9 * a0);
-    assert!((c.feedforward().alpha1 - 0.1).abs() < 1e-15 && (c.feedforward().alpha2 - 0.0025).abs() < 1e-15);
-    assert!(tau[0].abs() < 1e-12, "balanced at rest with a zero command: no torque");
+    assert!(
+        (c.feedforward().alpha1 - 0.1).abs() < 1e-15
+            && (c.feedforward().alpha2 - 0.0025).abs() < 1e-15
+    );
+    assert!(
+        tau[0].abs() < 1e-12,
+        "balanced at rest with a zero command: no torque"
+    );
 }
 
 #[test]
 fn nan_sensor_reading_is_an_error_naming_it() {
     let m = model("flywheel.toml");
     let mut c = Controller::new(m, &settings("-1/Tc,-20,-20,-20", "-20,-20", None)).unwrap();
-    let r = Reference { y2f: Derivs::constant(0.0), y3c: &[], y3d_f: &[] };
-    let e = c.tick(&[f64::NAN, 0.0], &[0.0, 0.0], &r, &mut [0.0]).unwrap_err().to_string();
+    let r = Reference {
+        y2f: Derivs::constant(0.0),
+        y3c: &[],
+        y3d_f: &[],
+    };
+    let e = c
+        .tick(&[f64::NAN, 0.0], &[0.0, 0.0], &r, &mut [0.0])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("q1") && e.contains("NaN"), "{e}");
-    let e = c.tick(&[0.0, 0.0], &[0.0, f64::INFINITY], &r, &mut [0.0]).unwrap_err().to_string();
+    let e = c
+        .tick(&[0.0, 0.0], &[0.0, f64::INFINITY], &r, &mut [0.0])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("q̇2"), "{e}");
 }
 
@@ -116,14 +174,24 @@ fn nan_sensor_reading_is_an_error_naming_it() {
 #[test]
 fn closed_loop_tracks_a_filtered_ramp_with_the_designed_delay() {
     let m = model("flywheel.toml");
-    let mut c = Controller::new(m.clone(), &settings("-1/Tc,-20,-20,-20", "-20,-20", None)).unwrap();
+    let mut c =
+        Controller::new(m.clone(), &settings("-1/Tc,-20,-20,-20", "-20,-20", None)).unwrap();
     let Tc = 1.0 / 9.81f64.sqrt();
     let slope = 0.5;
     // the exact filtered ramp qc = slope t: qf = slope (t + Tc), q̇f = slope, q̈f = 0
-    let reference = |t: f64| Derivs { q: slope * (t + Tc), qd: slope, qdd: 0.0, qddd: 0.0 };
+    let reference = |t: f64| Derivs {
+        q: slope * (t + Tc),
+        qd: slope,
+        qdd: 0.0,
+        qddd: 0.0,
+    };
     let mut ws = tiptoe_core::Workspace::new(&m);
     let mut rhs = |t: f64, x: &[f64; 4]| -> [f64; 4] {
-        let r = Reference { y2f: reference(t), y3c: &[], y3d_f: &[] };
+        let r = Reference {
+            y2f: reference(t),
+            y3c: &[],
+            y3d_f: &[],
+        };
         let mut tau = [0.0];
         c.tick(&x[..2], &x[2..], &r, &mut tau).unwrap();
         let qdd = forward_dynamics(&m, &mut ws, &x[..2], &x[2..], &[0.0, tau[0]]).unwrap();
@@ -135,7 +203,14 @@ fn closed_loop_tracks_a_filtered_ramp_with_the_designed_delay() {
     let mut t = 0.0;
     while t < 2.0 - 1e-12 {
         let k1 = rhs(t, &x);
-        let a = |x: &[f64; 4], k: &[f64; 4], s: f64| [x[0] + s * k[0], x[1] + s * k[1], x[2] + s * k[2], x[3] + s * k[3]];
+        let a = |x: &[f64; 4], k: &[f64; 4], s: f64| {
+            [
+                x[0] + s * k[0],
+                x[1] + s * k[1],
+                x[2] + s * k[2],
+                x[3] + s * k[3],
+            ]
+        };
         let k2 = rhs(t + h / 2.0, &a(&x, &k1, h / 2.0));
         let k3 = rhs(t + h / 2.0, &a(&x, &k2, h / 2.0));
         let k4 = rhs(t + h, &a(&x, &k3, h));
@@ -147,22 +222,45 @@ fn closed_loop_tracks_a_filtered_ramp_with_the_designed_delay() {
     let lag = (slope * t - x[1]) / slope;
     // the plant is nonlinear (Y2 ∝ 1/cos q1) but q1 stays within a few mrad on this slow ramp, so the
     // linear design's 50 ms must hold to a few per cent
-    assert!((lag - 0.05).abs() < 2e-3, "ramp lag {lag} s, designed 0.05 s");
+    assert!(
+        (lag - 0.05).abs() < 2e-3,
+        "ramp lag {lag} s, designed 0.05 s"
+    );
 }
 
 #[test]
 fn a_tick_allocates_nothing() {
     let m = model("triple-pendulum.toml");
-    let mut c = Controller::new(m, &settings("-1/Tc,-20,-20,-20", "-20,-20", Some(vec![1.0, -1.0]))).unwrap();
-    let y3c = [Derivs { q: 0.3, qd: 0.1, qdd: -0.2, qddd: 0.0 }];
+    let mut c = Controller::new(
+        m,
+        &settings("-1/Tc,-20,-20,-20", "-20,-20", Some(vec![1.0, -1.0])),
+    )
+    .unwrap();
+    let y3c = [Derivs {
+        q: 0.3,
+        qd: 0.1,
+        qdd: -0.2,
+        qddd: 0.0,
+    }];
     let y3d_f = [0.05];
-    let r = Reference { y2f: Derivs { q: 0.2, qd: 0.4, qdd: -1.0, qddd: 0.0 }, y3c: &y3c, y3d_f: &y3d_f };
+    let r = Reference {
+        y2f: Derivs {
+            q: 0.2,
+            qd: 0.4,
+            qdd: -1.0,
+            qddd: 0.0,
+        },
+        y3c: &y3c,
+        y3d_f: &y3d_f,
+    };
     let mut tau = [0.0; 2];
-    c.tick(&[0.1, 0.2, 0.3], &[0.0, 0.1, 0.2], &r, &mut tau).unwrap();
+    c.tick(&[0.1, 0.2, 0.3], &[0.0, 0.1, 0.2], &r, &mut tau)
+        .unwrap();
     let before = ALLOCS.with(|c| c.get());
     for k in 0..1000 {
         let x = k as f64 * 1e-3;
-        c.tick(&[0.1 + x, 0.2, 0.3 - x], &[0.0, 0.1, 0.2], &r, &mut tau).unwrap();
+        c.tick(&[0.1 + x, 0.2, 0.3 - x], &[0.0, 0.1, 0.2], &r, &mut tau)
+            .unwrap();
     }
     let after = ALLOCS.with(|c| c.get());
     assert_eq!(after - before, 0, "the control tick allocated");

@@ -28,7 +28,10 @@ impl Trajectory {
 
     /// A column by name.
     pub fn col(&self, name: &str) -> Option<&[f64]> {
-        self.columns.iter().position(|c| c == name).map(|k| self.data[k].as_slice())
+        self.columns
+            .iter()
+            .position(|c| c == name)
+            .map(|k| self.data[k].as_slice())
     }
 
     /// The time column.

@@ -1,0 +1,160 @@
+//! `tiptoe run` and `tiptoe reproduce`.
+
+use anyhow::{bail, Context, Result};
+use std::path::{Path, PathBuf};
+use tiptoe_sim::output::OutputDir;
+use tiptoe_sim::report::{format_value, results_markdown, ResultRow};
+use tiptoe_sim::runner::{run_set, write_results, SetRun};
+use tiptoe_sim::scenario::ScenarioSet;
+
+fn describe(run: &SetRun) -> String {
+    let mut s = String::new();
+    for v in &run.variants {
+        let r = &v.result;
+        let label = if v.label.is_empty() {
+            String::new()
+        } else {
+            format!(" [{}]", v.label)
+        };
+        s.push_str(&format!(
+            "{}{}: {:?}; {} steps ({} rejected), {} function evaluations, {:.1} ms\n",
+            run.set.base.name,
+            label,
+            r.outcome,
+            r.stats.steps,
+            r.stats.rejected,
+            r.stats.evaluations,
+            v.wall_seconds * 1e3
+        ));
+    }
+    for c in &run.claims {
+        let ours = match (c.ours, &c.error) {
+            (Some(x), _) => format_value(x, &c.unit),
+            (None, Some(e)) => format!("not measured: {e}"),
+            (None, None) => "—".into(),
+        };
+        s.push_str(&format!(
+            "  {}: paper {}, ours {}\n",
+            c.quantity, c.paper, ours
+        ));
+    }
+    s
+}
+
+pub fn run(scenario: &Path, out: Option<PathBuf>) -> Result<()> {
+    let set = ScenarioSet::load(scenario)?;
+    let run = run_set(&set, true)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&set.base.name));
+    let written = write_results(&run, &dir)?;
+    print!("{}", describe(&run));
+    println!("results in {}", written.display());
+    Ok(())
+}
+
+/// The scenarios directory: `./scenarios`, or the one beside this source tree.
+fn default_scenarios() -> PathBuf {
+    let here = PathBuf::from("scenarios");
+    if here.is_dir() {
+        return here;
+    }
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios"))
+}
+
+pub fn reproduce(out: PathBuf, scenarios: Option<PathBuf>) -> Result<()> {
+    let dir = scenarios.unwrap_or_else(default_scenarios);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .with_context(|| format!("reading the scenarios directory {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        bail!("no scenario files (*.toml) in {}", dir.display());
+    }
+    // validate every scenario before running any
+    let sets = files
+        .iter()
+        .map(ScenarioSet::load)
+        .collect::<Result<Vec<_>, _>>()?;
+    let staging = OutputDir::create(&out).with_context(|| format!("creating {}", out.display()))?;
+    let mut rows = Vec::new();
+    let mut figures = String::new();
+    let mut runs_md = String::from("| Scenario | Variant | Outcome | Steps | Rejected | Function evaluations | Wall time |\n|---|---|---|---|---|---|---|\n");
+    for set in &sets {
+        eprintln!(
+            "running {} ({} variant(s))",
+            set.base.name,
+            set.variants.len()
+        );
+        let run = run_set(set, true)?;
+        write_results(&run, &staging.path().join(&set.base.name))?;
+        eprint!("{}", describe(&run));
+        let title = set
+            .base
+            .title
+            .clone()
+            .unwrap_or_else(|| set.base.name.clone());
+        for c in &run.claims {
+            let ours_text = match (c.ours, &c.error) {
+                (Some(x), _) => format_value(x, &c.unit),
+                (None, Some(e)) => format!("not measured ({e})"),
+                (None, None) => "—".into(),
+            };
+            rows.push(ResultRow {
+                figure: title.clone(),
+                quantity: c.quantity.clone(),
+                paper: c.paper.clone(),
+                ours: c.ours,
+                ours_text,
+                unit: c.unit.clone(),
+                note: c.note.clone(),
+                variant: c.variant.clone(),
+            });
+        }
+        for v in &run.variants {
+            let r = &v.result;
+            let outcome = match &r.outcome {
+                tiptoe_sim::sim::Outcome::Completed => "completed".to_string(),
+                other => format!("{other:?}"),
+            };
+            runs_md.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} | {:.0} ms |\n",
+                set.base.name,
+                v.label,
+                outcome,
+                r.stats.steps,
+                r.stats.rejected,
+                r.stats.evaluations,
+                v.wall_seconds * 1e3
+            ));
+        }
+        for p in &set.base.plot {
+            figures.push_str(&format!(
+                "### {}\n\n![{}]({}/{}.png)\n\n",
+                if p.title.is_empty() { &title } else { &p.title },
+                p.name,
+                set.base.name,
+                p.name
+            ));
+        }
+    }
+    let intro = "Each number the paper states beside ours, measured on our runs of the scenarios in `scenarios/` \
+                 (regenerate with `cargo run --release -p tiptoe-cli -- reproduce`). Where the paper does not give \
+                 a command's magnitudes or times, the scenario file says what we chose.";
+    let md = results_markdown(
+        "Reproduction of Featherstone (IJRR 2017)",
+        intro,
+        &rows,
+        &[
+            ("Runs".to_string(), runs_md),
+            ("Figures".to_string(), figures),
+        ],
+    );
+    staging.write("RESULTS.md", md.as_bytes())?;
+    let written = staging.commit()?;
+    println!(
+        "results in {} (RESULTS.md and one folder per figure)",
+        written.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,171 @@
+//! The reference a controller receives: the filtered balance command y2f with its derivatives, the y3
+//! commands and the filtered ẏ3c (Eq 48), from the scenario's commands and filter choice.
+//!
+//! The filter is linear and time-invariant for constant Tc, so the filtered ẏ3c is the derivative of the
+//! filtered y3c: one filter per coordinate serves both.
+#![allow(non_snake_case)]
+
+use crate::scenario::{FilterKind, Scenario};
+use std::cell::RefCell;
+use tiptoe_core::command::{Command, Derivs};
+use tiptoe_core::filter::{ExactFilter, GridSettings, VaryingTcFilter};
+use tiptoe_core::preview::{PreviewFilter, PreviewSettings};
+use tiptoe_core::{balanced_q1, h_and_c, Balance, BalanceMotion, Error, Model, Workspace};
+
+type TcFn = Box<dyn Fn(f64) -> f64>;
+
+enum Channel {
+    Exact(ExactFilter),
+    Varying(Box<VaryingTcFilter<TcFn>>),
+    Online(Box<PreviewFilter>),
+    Raw,
+}
+
+/// Filters for every coordinate (index 0 = y2).
+pub struct References {
+    commands: Vec<Command>,
+    channels: Vec<Channel>,
+    /// The filter's (constant) time constant, or the value at the start for a varying one (s).
+    pub Tc_filter: f64,
+    horizon: f64,
+}
+
+/// The balance model's Tc at a configuration (q1 is chosen to balance the robot), with W.
+pub fn tc_at(model: &Model, ws: &mut Workspace, W: &[f64], qa: &[f64]) -> Result<f64, Error> {
+    let n = model.dof();
+    let mut q = vec![0.0; n];
+    q[1..].copy_from_slice(qa);
+    q[0] = balanced_q1(model, ws, &q)?;
+    let zero = vec![0.0; n];
+    h_and_c(model, ws, &q, &zero);
+    let motion = BalanceMotion::new(model, W)?;
+    let mut b = Balance::new(motion.n3());
+    b.update(model, ws, &motion, &zero)?;
+    Ok(b.Tc)
+}
+
+/// The balance motion W in force at time t.
+pub fn W_at(s: &Scenario, t: f64) -> Vec<f64> {
+    let mut w = s.spec.controller.y2.clone().unwrap_or_else(|| {
+        let mut w = vec![0.0; s.robot.dof() - 1];
+        w[0] = 1.0;
+        w
+    });
+    for r in &s.spec.controller.redefine {
+        if t >= r.at {
+            w = r.y2.clone();
+        }
+    }
+    w
+}
+
+/// The commanded actuated-joint configuration q2..qn at time t (q_a = G y_c).
+pub fn commanded_qa(s: &Scenario, t: f64) -> Vec<f64> {
+    let W = W_at(s, t);
+    let motion = BalanceMotion::new(&s.robot, &W).expect("validated");
+    let y: Vec<f64> = s.commands.iter().map(|c| c.value(t)).collect();
+    let mut qa = vec![0.0; y.len()];
+    motion.qa_from_y(&y, &mut qa);
+    qa
+}
+
+impl References {
+    /// Build the filters of a scenario. `dt` is the control period for the online filter.
+    pub fn new(s: &Scenario, dt: f64) -> Result<References, Error> {
+        let f = &s.spec.controller.filter;
+        let model = &s.controller_model;
+        let mut ws = Workspace::new(model);
+        let t0 = s.spec.time.start;
+        let tc0 = match f.Tc {
+            Some(tc) => tc,
+            None => tc_at(model, &mut ws, &W_at(s, t0), &commanded_qa(s, t0))?,
+        } * f.Tc_scale;
+        let horizon = f.horizon.unwrap_or(4.0 * tc0);
+        let mut channels = Vec::new();
+        for c in &s.commands {
+            channels.push(match f.kind {
+                FilterKind::Exact => Channel::Exact(ExactFilter::new(c, tc0)?),
+                FilterKind::None => Channel::Raw,
+                FilterKind::Online => {
+                    let mut p = PreviewFilter::new(PreviewSettings {
+                        dt,
+                        Tc: tc0,
+                        horizon: Some(horizon),
+                    })?;
+                    p.prefill(t0, |t| c.value(t));
+                    Channel::Online(Box::new(p))
+                }
+                FilterKind::Varying => {
+                    // Tc along the previewed configuration, tabulated every 2 ms and interpolated linearly
+                    let (ta, tb) = (t0, s.spec.time.end + horizon);
+                    let step = 2e-3;
+                    let m = ((tb - ta) / step).ceil() as usize + 1;
+                    let ws = RefCell::new(Workspace::new(model));
+                    let mut table = Vec::with_capacity(m);
+                    for k in 0..m {
+                        let t = ta + k as f64 * step;
+                        let tc = tc_at(
+                            model,
+                            &mut ws.borrow_mut(),
+                            &W_at(s, t),
+                            &commanded_qa(s, t),
+                        )?;
+                        table.push(tc * f.Tc_scale);
+                    }
+                    let tcf: TcFn = Box::new(move |t: f64| {
+                        let x = ((t - ta) / step).clamp(0.0, (m - 1) as f64);
+                        let k = (x.floor() as usize).min(m - 2);
+                        let a = x - k as f64;
+                        table[k] * (1.0 - a) + table[k + 1] * a
+                    });
+                    Channel::Varying(Box::new(VaryingTcFilter::new(
+                        c,
+                        tcf,
+                        GridSettings {
+                            t_start: ta,
+                            t_end: tb,
+                            dt: 1e-3,
+                        },
+                    )?))
+                }
+            });
+        }
+        Ok(References {
+            commands: s.commands.clone(),
+            channels,
+            Tc_filter: tc0,
+            horizon,
+        })
+    }
+
+    /// The command of coordinate k at t.
+    pub fn command(&self, k: usize, t: f64) -> Derivs {
+        self.commands[k].eval(t)
+    }
+
+    /// The filtered signal of coordinate k at t (the command itself without a filter). For the online
+    /// filter, the value at its current tick (t is ignored).
+    pub fn filtered(&self, k: usize, t: f64) -> Derivs {
+        match &self.channels[k] {
+            Channel::Exact(f) => f.eval(t),
+            Channel::Varying(f) => f.eval(t),
+            Channel::Online(p) => p.output(),
+            Channel::Raw => self.commands[k].eval(t),
+        }
+    }
+
+    /// Advance the online filters by one tick (no-op for the others).
+    pub fn tick(&mut self) {
+        for (c, ch) in self.commands.iter().zip(self.channels.iter_mut()) {
+            if let Channel::Online(p) = ch {
+                let t = p.next_sample_time();
+                p.tick(c.value(t));
+            }
+        }
+    }
+
+    /// The preview horizon (s).
+    pub fn horizon(&self) -> f64 {
+        self.horizon
+    }
+}

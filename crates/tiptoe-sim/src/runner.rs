@@ -1,0 +1,379 @@
+//! Run a scenario file (all its variants, in parallel) and write its results whole or not at all:
+//! `trajectory.csv` (one per variant), `metrics.json`, the resolved scenario, and the plots as PNG and SVG.
+
+use crate::output::{CsvWriter, OutputDir};
+use crate::plot::{render, Figure, LineStyle, Panel, Series};
+use crate::scenario::{PaperClaim, ScenarioSet};
+use crate::sim::{run, RunResult};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// One variant's run.
+#[derive(Debug, Clone)]
+pub struct VariantRun {
+    /// The variant's label ("" when unlabelled).
+    pub label: String,
+    /// Its result.
+    pub result: RunResult,
+    /// Wall-clock time of the simulation (s).
+    pub wall_seconds: f64,
+}
+
+/// A paper claim measured on our run.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClaimResult {
+    /// The claim.
+    pub quantity: String,
+    /// The paper's statement.
+    pub paper: String,
+    /// The paper's number, if any.
+    pub paper_value: Option<f64>,
+    /// Our number (None if it could not be measured).
+    pub ours: Option<f64>,
+    /// Why it could not be measured.
+    pub error: Option<String>,
+    /// Unit of our number.
+    pub unit: String,
+    /// The variant measured.
+    pub variant: String,
+    /// Explanation.
+    pub note: String,
+}
+
+/// Everything about one scenario file's runs.
+#[derive(Debug, Clone)]
+pub struct SetRun {
+    /// The scenario set.
+    pub set: ScenarioSet,
+    /// One per variant.
+    pub variants: Vec<VariantRun>,
+    /// The paper's claims, measured.
+    pub claims: Vec<ClaimResult>,
+}
+
+/// An error of a run: bad input found late, or output that could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scenario could not be set up (e.g. the balance model does not exist at the initial state).
+    #[error("{file}: {variant}{source}")]
+    Setup {
+        /// The scenario file.
+        file: String,
+        /// The variant, if any.
+        variant: String,
+        /// The cause.
+        source: Box<tiptoe_core::Error>,
+    },
+    /// Writing results failed; nothing was left half-written.
+    #[error("writing results to {dir}: {reason}")]
+    Output {
+        /// The output directory.
+        dir: String,
+        /// What went wrong.
+        reason: String,
+    },
+}
+
+/// Run every variant of a scenario set (in parallel) and measure the paper's claims.
+pub fn run_set(set: &ScenarioSet, show_progress: bool) -> Result<SetRun, RunError> {
+    let bar = progress_bar(set, show_progress);
+    let results: Vec<Result<VariantRun, RunError>> = set
+        .variants
+        .par_iter()
+        .map(|v| {
+            let start = Instant::now();
+            let t0 = v.spec.time.start;
+            let result = run(v, |t| {
+                if let Some(b) = &bar {
+                    b.set_position(((t - t0) * 1000.0) as u64);
+                }
+            })
+            .map_err(|e| RunError::Setup {
+                file: set.file.display().to_string(),
+                variant: if v.label.is_empty() {
+                    String::new()
+                } else {
+                    format!("variant {:?}: ", v.label)
+                },
+                source: Box::new(e),
+            })?;
+            Ok(VariantRun {
+                label: v.label.clone(),
+                result,
+                wall_seconds: start.elapsed().as_secs_f64(),
+            })
+        })
+        .collect();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let variants = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let claims = set
+        .base
+        .paper
+        .iter()
+        .map(|c| measure(c, &variants))
+        .collect();
+    Ok(SetRun {
+        set: set.clone(),
+        variants,
+        claims,
+    })
+}
+
+fn progress_bar(set: &ScenarioSet, show: bool) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if !show || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let span: f64 = set
+        .variants
+        .iter()
+        .map(|v| v.spec.time.end - v.spec.time.start)
+        .fold(0.0, f64::max);
+    let bar = indicatif::ProgressBar::new((span * 1000.0) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ms simulated")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(set.base.name.clone());
+    Some(bar)
+}
+
+fn measure(c: &PaperClaim, variants: &[VariantRun]) -> ClaimResult {
+    let v = match &c.variant {
+        Some(l) => variants.iter().find(|v| &v.label == l),
+        None => variants.first(),
+    };
+    let (ours, error) = match v {
+        None => (None, Some("no such variant".to_string())),
+        Some(v) => {
+            let info = crate::metrics::RunInfo {
+                fell_at: v.result.outcome.end_time(),
+                outcome: format!("{:?}", v.result.outcome),
+            };
+            match crate::metrics::evaluate(&c.metric, &v.result.trajectory, &info) {
+                Ok(x) => (Some(x), None),
+                Err(e) => (None, Some(e.to_string())),
+            }
+        }
+    };
+    ClaimResult {
+        quantity: c.quantity.clone(),
+        paper: c.paper.clone(),
+        paper_value: c.value,
+        ours,
+        error,
+        unit: c.unit.clone(),
+        variant: v.map(|v| v.label.clone()).unwrap_or_default(),
+        note: c.note.clone(),
+    }
+}
+
+fn slug(s: &str) -> String {
+    let mut out: String = s
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    while out.contains("--") {
+        out = out.replace("--", "-");
+    }
+    out.trim_matches('-').to_string()
+}
+
+/// The trajectory file name of a variant.
+pub fn trajectory_name(set: &ScenarioSet, label: &str) -> String {
+    if set.variants.len() == 1 {
+        "trajectory.csv".into()
+    } else {
+        format!("trajectory-{}.csv", slug(label))
+    }
+}
+
+/// The CSV text of a trajectory.
+pub fn trajectory_csv(r: &RunResult) -> String {
+    let mut w = CsvWriter::new(&r.trajectory.columns);
+    for i in 0..r.trajectory.len() {
+        let row: Vec<f64> = r.trajectory.data.iter().map(|c| c[i]).collect();
+        // rows have one value per column by construction
+        let _ = w.row(&row);
+    }
+    w.into_string()
+}
+
+/// Build the figures a scenario asks for.
+pub fn figures(run: &SetRun) -> Vec<(String, Figure)> {
+    let mut out = Vec::new();
+    for p in &run.set.base.plot {
+        let mut panels = Vec::new();
+        for ps in &p.panel {
+            let mut panel = Panel::new("time (s)", ps.y_label.clone());
+            if let Some(t) = &ps.title {
+                panel = panel.with_title(t.clone());
+            }
+            if let Some([a, b]) = ps.x_range {
+                panel = panel.with_x_range(a, b);
+            }
+            if let Some([a, b]) = ps.y_range {
+                panel = panel.with_y_range(a, b);
+            }
+            for ss in &ps.series {
+                let which: Vec<&VariantRun> = match ss.variant.as_deref() {
+                    None | Some("all") => run.variants.iter().collect(),
+                    Some("first") => run.variants.iter().take(1).collect(),
+                    Some(l) => run.variants.iter().filter(|v| v.label == l).collect(),
+                };
+                let many = which.len() > 1;
+                for v in which {
+                    let traj = &v.result.trajectory;
+                    let Some(y) = traj.col(&ss.signal) else {
+                        continue;
+                    };
+                    let base = ss.label.clone().unwrap_or_else(|| ss.signal.clone());
+                    let label = if many && !v.label.is_empty() {
+                        format!("{base} ({})", v.label)
+                    } else {
+                        base
+                    };
+                    let mut s = Series::new(label, traj.t().to_vec(), y.to_vec());
+                    s = s.with_style(match ss.style.as_deref() {
+                        Some("dashed") => LineStyle::Dashed,
+                        Some("dotted") => LineStyle::Dotted,
+                        _ => LineStyle::Solid,
+                    });
+                    if let Some(h) = &ss.highlight {
+                        if let Some(hc) = traj.col(h) {
+                            s = s.with_highlight(hc.iter().map(|&x| x > 0.5).collect());
+                        }
+                    }
+                    panel = panel.with_series(s);
+                }
+            }
+            panels.push(panel);
+        }
+        let title = if p.title.is_empty() {
+            run.set.base.title.clone().unwrap_or_default()
+        } else {
+            p.title.clone()
+        };
+        out.push((p.name.clone(), Figure::new(title, panels)));
+    }
+    out
+}
+
+/// The metrics.json of a set.
+pub fn metrics_json(run: &SetRun) -> serde_json::Value {
+    let variants: Vec<serde_json::Value> = run
+        .variants
+        .iter()
+        .map(|v| {
+            let r = &v.result;
+            serde_json::json!({
+                "label": v.label,
+                "outcome": r.outcome,
+                "steps": r.stats.steps,
+                "rejected_steps": r.stats.rejected,
+                "function_evaluations": r.stats.evaluations,
+                "controller_ticks": r.controller_ticks,
+                "filter_Tc": r.Tc_filter,
+                "wall_seconds": v.wall_seconds,
+                "summary": summary(&r.trajectory),
+            })
+        })
+        .collect();
+    serde_json::json!({ "scenario": run.set.base.name, "variants": variants, "paper": run.claims })
+}
+
+/// Write a set's results into `dir` whole or not at all.
+pub fn write_results(run: &SetRun, dir: &Path) -> Result<PathBuf, RunError> {
+    let oerr = |reason: String| RunError::Output {
+        dir: dir.display().to_string(),
+        reason,
+    };
+    let staging = OutputDir::create(dir).map_err(|e| oerr(e.to_string()))?;
+    for (v, sc) in run.variants.iter().zip(&run.set.variants) {
+        staging
+            .write(
+                trajectory_name(&run.set, &v.label),
+                trajectory_csv(&v.result).as_bytes(),
+            )
+            .map_err(|e| oerr(e.to_string()))?;
+        let resolved = toml::to_string_pretty(&sc.spec).map_err(|e| oerr(e.to_string()))?;
+        let name = if run.set.variants.len() == 1 {
+            "scenario.resolved.toml".to_string()
+        } else {
+            format!("scenario-{}.resolved.toml", slug(&v.label))
+        };
+        let header = format!(
+            "# {} resolved from {}{}\n",
+            run.set.base.name,
+            run.set.file.display(),
+            if v.label.is_empty() {
+                String::new()
+            } else {
+                format!(", variant {:?}", v.label)
+            }
+        );
+        staging
+            .write(name, format!("{header}{resolved}").as_bytes())
+            .map_err(|e| oerr(e.to_string()))?;
+    }
+    let metrics =
+        serde_json::to_string_pretty(&metrics_json(run)).map_err(|e| oerr(e.to_string()))?;
+    staging
+        .write("metrics.json", metrics.as_bytes())
+        .map_err(|e| oerr(e.to_string()))?;
+    for (name, fig) in figures(run) {
+        let png = staging
+            .file(format!("{name}.png"))
+            .map_err(|e| oerr(e.to_string()))?;
+        let svg = staging
+            .file(format!("{name}.svg"))
+            .map_err(|e| oerr(e.to_string()))?;
+        render(&fig, &png, &svg).map_err(|e| oerr(format!("plot {name}: {e}")))?;
+    }
+    staging.commit().map_err(|e| oerr(e.to_string()))
+}
+
+/// Generic numbers of any run: peak torques (requested and applied), largest lean and |q1|, RMS and
+/// largest tracking error of y2, fraction of time saturated.
+pub fn summary(t: &crate::trajectory::Trajectory) -> serde_json::Value {
+    let peak = |name: &str| {
+        t.col(name)
+            .map(|c| c.iter().fold(0.0f64, |m, x| m.max(x.abs())))
+    };
+    let mut out = serde_json::Map::new();
+    for name in t
+        .columns
+        .iter()
+        .filter(|c| c.starts_with("tau") || c.as_str() == "q1" || c.as_str() == "lean")
+    {
+        if let Some(p) = peak(name) {
+            out.insert(format!("peak_abs_{name}"), serde_json::json!(p));
+        }
+    }
+    for name in t.columns.iter().filter(|c| c.starts_with("sat")) {
+        if let Some(c) = t.col(name) {
+            let frac = c.iter().filter(|&&x| x > 0.5).count() as f64 / c.len().max(1) as f64;
+            out.insert(format!("fraction_{name}"), serde_json::json!(frac));
+        }
+    }
+    if let (Some(y), Some(yc)) = (t.col("y2"), t.col("y2c")) {
+        let e: Vec<f64> = y.iter().zip(yc).map(|(a, b)| a - b).collect();
+        let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
+        out.insert("rms_error_y2".into(), serde_json::json!(rms));
+        out.insert(
+            "peak_abs_error_y2".into(),
+            serde_json::json!(e.iter().fold(0.0f64, |m, x| m.max(x.abs()))),
+        );
+    }
+    serde_json::Value::Object(out)
+}

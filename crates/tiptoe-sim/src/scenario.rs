@@ -1,0 +1,892 @@
+//! Scenario files (TOML): one experiment — the robot, the controller, the commands, the servo, sensors
+//! and actuators, the initial state and the time span — plus variants of it (e.g. the three filter time
+//! constants of Fig 6), the paper's claims to check, and the plots to draw.
+//!
+//! Parsing is serde with `deny_unknown_fields`, so a misspelt key is reported with its line; everything
+//! serde cannot know (a missing model file, a command for a coordinate the robot lacks, overlapping
+//! segments, unstable poles, a negative rate) is checked by [`Scenario::load`] before anything runs, and
+//! each error names the file and the key.
+#![allow(non_snake_case)]
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use tiptoe_core::command::{Command, CommandSpec, Segment};
+use tiptoe_core::design::{MotionGains, PoleSet, ZeroSet};
+use tiptoe_core::Model;
+
+/// A scenario error: the file, the key, and what is wrong.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {key}{reason}")]
+pub struct ScenarioError {
+    /// The scenario file.
+    pub file: String,
+    /// `key: ` (dotted path, with the variant if any), or empty.
+    pub key: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+/// The scenario file as written (one variant's worth, after merging the variant's overrides).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Short name, used for output files (e.g. `fig05-tracking`).
+    pub name: String,
+    /// Title for plots and tables.
+    #[serde(default)]
+    pub title: Option<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// The simulated robot's model file, relative to the scenario file.
+    pub model: PathBuf,
+    /// The controller's model, if it differs from the robot (§5.4).
+    #[serde(default)]
+    pub controller_model: Option<ControllerModelSpec>,
+    /// The time span and output sampling.
+    pub time: TimeSpec,
+    /// Integrator settings (default: ode45-like, rel tol 1e-6).
+    #[serde(default)]
+    pub integrator: IntegratorSpec,
+    /// The controller.
+    pub controller: ControllerSpec,
+    /// The initial state.
+    #[serde(default)]
+    pub initial: InitialSpec,
+    /// Commands, one per coordinate (`y2`, `y3`, ...); missing ones hold the initial value.
+    #[serde(default)]
+    pub command: Vec<CommandEntry>,
+    /// Between controller and robot: continuous or sampled-data control.
+    #[serde(default)]
+    pub servo: ServoSpec,
+    /// Sensor errors.
+    #[serde(default)]
+    pub sensors: SensorSpec,
+    /// Actuator torque limits, one entry per limited joint.
+    #[serde(default)]
+    pub actuator: Vec<ActuatorSpec>,
+    /// When a run counts as a fall.
+    #[serde(default)]
+    pub fall: FallSpec,
+    /// Variants of this scenario, each overriding some keys.
+    #[serde(default)]
+    pub variant: Vec<VariantSpec>,
+    /// The paper's numbers to compare with.
+    #[serde(default)]
+    pub paper: Vec<PaperClaim>,
+    /// Figures to draw.
+    #[serde(default)]
+    pub plot: Vec<PlotSpec>,
+}
+
+/// The controller's own model: another file, and/or changes to bodies.
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerModelSpec {
+    /// Another model file (relative to the scenario); default: the robot's.
+    #[serde(default)]
+    pub file: Option<PathBuf>,
+    /// Changes to bodies of that model.
+    #[serde(default)]
+    pub change: Vec<BodyChange>,
+}
+
+/// A change to one body of the controller's model.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyChange {
+    /// The body's name.
+    pub body: String,
+    /// New mass (kg).
+    #[serde(default)]
+    pub mass: Option<f64>,
+    /// New inertia about the CoM (kg m²).
+    #[serde(default)]
+    pub inertia: Option<f64>,
+    /// New radius of gyration (m): inertia = mass × r².
+    #[serde(default)]
+    pub radius_of_gyration: Option<f64>,
+    /// New CoM (m).
+    #[serde(default)]
+    pub com: Option<[f64; 2]>,
+}
+
+/// Time span.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// Start (s); the paper's runs start at -2 s.
+    #[serde(default = "default_start")]
+    pub start: f64,
+    /// End (s).
+    pub end: f64,
+    /// Output sample period of the trajectory (s).
+    #[serde(default = "default_output_dt")]
+    pub output_dt: f64,
+}
+fn default_start() -> f64 {
+    -2.0
+}
+fn default_output_dt() -> f64 {
+    0.002
+}
+
+/// Integrator settings.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorSpec {
+    /// Relative tolerance (the paper: 1e-6).
+    #[serde(default = "default_rtol")]
+    pub rel_tol: f64,
+    /// Absolute tolerance (ode45's default 1e-6).
+    #[serde(default = "default_atol")]
+    pub abs_tol: f64,
+    /// Largest step (s); default ode45's tenth of the span.
+    #[serde(default)]
+    pub max_step: Option<f64>,
+}
+fn default_rtol() -> f64 {
+    1e-6
+}
+fn default_atol() -> f64 {
+    1e-6
+}
+impl Default for IntegratorSpec {
+    fn default() -> Self {
+        IntegratorSpec {
+            rel_tol: 1e-6,
+            abs_tol: 1e-6,
+            max_step: None,
+        }
+    }
+}
+
+/// The controller.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// The four balance poles, e.g. `"-1/Tc,-20,-20,-20"`.
+    pub poles: String,
+    /// Up to two feedforward zeros, e.g. `"-20,-20"`; empty for none.
+    #[serde(default)]
+    pub zeros: String,
+    /// The two poles of the y3 motion controller.
+    #[serde(default = "default_motion_poles")]
+    pub motion_poles: String,
+    /// Balance motion W over q2..qn (default y2 = q2).
+    #[serde(default)]
+    pub y2: Option<Vec<f64>>,
+    /// `"every-tick"` (the paper's) or `"fixed"` (designed at the initial configuration).
+    #[serde(default)]
+    pub gains: GainsSpec,
+    /// The acausal filter.
+    #[serde(default)]
+    pub filter: FilterSpec,
+    /// Redefinitions of y2 during the run.
+    #[serde(default)]
+    pub redefine: Vec<Redefine>,
+}
+fn default_motion_poles() -> String {
+    "-20,-20".into()
+}
+
+/// When gains are computed.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, Default, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub enum GainsSpec {
+    /// Every tick from the current configuration.
+    #[default]
+    EveryTick,
+    /// Once, at the initial configuration.
+    Fixed,
+}
+
+/// The acausal filter.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilterSpec {
+    /// Which filter.
+    #[serde(default)]
+    pub kind: FilterKind,
+    /// Its time constant (s); default: the controller model's Tc at the initial configuration.
+    #[serde(default)]
+    pub Tc: Option<f64>,
+    /// A factor on Tc (Fig 6: 0.8, 1.0, 1.2).
+    #[serde(default = "one")]
+    pub Tc_scale: f64,
+    /// Look-ahead of the online filter (s); default 4 Tc.
+    #[serde(default)]
+    pub horizon: Option<f64>,
+    /// Sample period of the online filter (s); default the servo period, or 1 ms.
+    #[serde(default)]
+    pub dt: Option<f64>,
+}
+fn one() -> f64 {
+    1.0
+}
+impl Default for FilterSpec {
+    fn default() -> Self {
+        FilterSpec {
+            kind: FilterKind::Exact,
+            Tc: None,
+            Tc_scale: 1.0,
+            horizon: None,
+            dt: None,
+        }
+    }
+}
+
+/// Which acausal filter.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, Default, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub enum FilterKind {
+    /// Exact, offline, constant Tc (the paper's §5).
+    #[default]
+    Exact,
+    /// Reverse-time filter integrated with Tc evaluated along the previewed configuration.
+    Varying,
+    /// The online preview filter a real robot runs, tick by tick.
+    Online,
+    /// No filter: u = qc + α1 q̇c + α2 q̈c (Eq 28, Fig 7).
+    None,
+}
+
+/// Redefine y2 at a time.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Redefine {
+    /// When (s).
+    pub at: f64,
+    /// The new direction W over q2..qn.
+    pub y2: Vec<f64>,
+}
+
+/// The initial state.
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// q1..qn (default: the commands' initial values, q1 = 0).
+    #[serde(default)]
+    pub q: Option<Vec<f64>>,
+    /// q̇1..q̇n (default 0).
+    #[serde(default)]
+    pub qd: Option<Vec<f64>>,
+    /// Replace q1 by the angle that puts the CoM above the support.
+    #[serde(default)]
+    pub balanced: bool,
+}
+
+/// One coordinate's command.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommandEntry {
+    /// `y2`, `y3`, ... (`y3` is the first y3 coordinate, `y4` the second, ...).
+    pub coordinate: String,
+    /// Value before the first segment.
+    #[serde(default)]
+    pub initial: f64,
+    /// The segments.
+    #[serde(default)]
+    pub segments: Vec<Segment>,
+}
+
+/// The servo between controller and robot.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoSpec {
+    /// `"continuous"` (the controller evaluated at every integrator stage) or `"sampled"`.
+    #[serde(default)]
+    pub mode: ServoMode,
+    /// Sample rate (Hz) of sampled-data control.
+    #[serde(default)]
+    pub rate: Option<f64>,
+    /// Delay between sampling and applying the output (s); §5.5: a full period.
+    #[serde(default)]
+    pub delay: f64,
+}
+impl Default for ServoSpec {
+    fn default() -> Self {
+        ServoSpec {
+            mode: ServoMode::Continuous,
+            rate: None,
+            delay: 0.0,
+        }
+    }
+}
+
+/// Servo mode.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, Default, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub enum ServoMode {
+    /// Continuous control.
+    #[default]
+    Continuous,
+    /// Sampled-data control with zero-order hold.
+    Sampled,
+}
+
+/// Sensor errors.
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// RMS of white Gaussian noise on the q̇1 reading (deg/s); its integral goes into q1 (§5.5).
+    #[serde(default)]
+    pub qd1_noise_rms: f64,
+    /// Constant error of the q1 reading (rad), e.g. IMU drift (§5.3).
+    #[serde(default)]
+    pub q1_bias: f64,
+    /// Seed of the noise (ChaCha8).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// A torque limit: τ within `-damping q̇ ± max_torque`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorSpec {
+    /// The joint (2..n).
+    pub joint: usize,
+    /// Stall torque (N m).
+    pub max_torque: f64,
+    /// Speed-dependent part (N m s/rad); §5.5: 2.
+    #[serde(default)]
+    pub damping: f64,
+}
+
+/// Fall criteria.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FallSpec {
+    /// Largest angle of the CoM from the vertical through the support (rad).
+    #[serde(default = "default_lean")]
+    pub max_lean: f64,
+    /// A body's origin or tip going below the ground (y < 0) is a fall.
+    #[serde(default = "yes")]
+    pub ground: bool,
+}
+fn default_lean() -> f64 {
+    1.2
+}
+fn yes() -> bool {
+    true
+}
+impl Default for FallSpec {
+    fn default() -> Self {
+        FallSpec {
+            max_lean: 1.2,
+            ground: true,
+        }
+    }
+}
+
+/// A variant: a label and keys overriding the base scenario.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariantSpec {
+    /// Label used in plots and tables.
+    pub label: String,
+    /// Keys to override, as a table shaped like the scenario (e.g. `set.controller.filter.Tc_scale = 0.8`).
+    #[serde(default)]
+    pub set: toml::Table,
+}
+
+/// A number the paper states, and how to measure ours.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperClaim {
+    /// What is measured, in words.
+    pub quantity: String,
+    /// The paper's value as it states it (e.g. "0.09 rad", "about 9 × 40 N m").
+    pub paper: String,
+    /// The paper's value as a number, if it has one.
+    #[serde(default)]
+    pub value: Option<f64>,
+    /// Which variant (label) to measure; default the first.
+    #[serde(default)]
+    pub variant: Option<String>,
+    /// How to measure.
+    pub metric: crate::metrics::Metric,
+    /// Unit of our number.
+    #[serde(default)]
+    pub unit: String,
+    /// Explanation of a difference, or of how the measurement is made.
+    #[serde(default)]
+    pub note: String,
+}
+
+/// A figure to draw.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlotSpec {
+    /// File name (without extension).
+    pub name: String,
+    /// Title.
+    #[serde(default)]
+    pub title: String,
+    /// Panels, top to bottom.
+    pub panel: Vec<PanelSpec>,
+}
+
+/// One panel.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PanelSpec {
+    /// Panel title, e.g. "(a)".
+    #[serde(default)]
+    pub title: Option<String>,
+    /// Y axis label.
+    #[serde(default)]
+    pub y_label: String,
+    /// Time window (s).
+    #[serde(default)]
+    pub x_range: Option<[f64; 2]>,
+    /// Y range.
+    #[serde(default)]
+    pub y_range: Option<[f64; 2]>,
+    /// Curves.
+    pub series: Vec<SeriesSpec>,
+}
+
+/// One curve: a trajectory column, from one variant or from each.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeriesSpec {
+    /// Column name in trajectory.csv.
+    pub signal: String,
+    /// Legend label (the variant's label is appended when drawn for each variant).
+    #[serde(default)]
+    pub label: Option<String>,
+    /// `"all"` (one curve per variant, the default), `"first"`, or a variant's label.
+    #[serde(default)]
+    pub variant: Option<String>,
+    /// `"solid"`, `"dashed"` or `"dotted"`.
+    #[serde(default)]
+    pub style: Option<String>,
+    /// A 0/1 column: highlight the curve where it is 1 (e.g. `sat2`).
+    #[serde(default)]
+    pub highlight: Option<String>,
+}
+
+/// One fully resolved, validated variant of a scenario: what the simulator runs.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// The scenario file.
+    pub file: PathBuf,
+    /// Variant label ("" when the scenario has no variants).
+    pub label: String,
+    /// The resolved file contents (written beside the results).
+    pub spec: ScenarioFile,
+    /// The simulated robot.
+    pub robot: Model,
+    /// The controller's model.
+    pub controller_model: Model,
+    /// Balance poles.
+    pub poles: PoleSet,
+    /// Feedforward zeros.
+    pub zeros: ZeroSet,
+    /// Motion controller gains.
+    pub motion: MotionGains,
+    /// Commands per y-coordinate (index 0 = y2), all present.
+    pub commands: Vec<Command>,
+    /// The command specs as resolved (index 0 = y2).
+    pub command_specs: Vec<CommandSpec>,
+}
+
+/// A scenario file with all its variants resolved.
+#[derive(Debug, Clone)]
+pub struct ScenarioSet {
+    /// The file.
+    pub file: PathBuf,
+    /// The base file (with the variants, claims and plots).
+    pub base: ScenarioFile,
+    /// One per variant (or one, unlabelled).
+    pub variants: Vec<Scenario>,
+}
+
+fn deep_merge(base: &mut toml::Value, over: &toml::Value) {
+    match (base, over) {
+        (toml::Value::Table(b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(k) {
+                    Some(bv) if bv.is_table() && v.is_table() => deep_merge(bv, v),
+                    _ => {
+                        b.insert(k.clone(), v.clone());
+                    }
+                }
+            }
+        }
+        (b, o) => *b = o.clone(),
+    }
+}
+
+impl ScenarioSet {
+    /// Read, merge the variants, resolve and validate everything; nothing runs yet.
+    pub fn load(path: impl AsRef<Path>) -> Result<ScenarioSet, ScenarioError> {
+        let path = path.as_ref();
+        let fname = path.display().to_string();
+        let err = |key: &str, reason: String| ScenarioError {
+            file: fname.clone(),
+            key: if key.is_empty() {
+                String::new()
+            } else {
+                format!("{key}: ")
+            },
+            reason,
+        };
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| err("", format!("cannot read the scenario: {e}")))?;
+        // deserialise from the text first: serde's errors then carry the line and column
+        let base: ScenarioFile =
+            toml::from_str(&text).map_err(|e| err("", e.to_string().trim_end().to_string()))?;
+        let raw: toml::Value = toml::from_str(&text).map_err(|e| err("", e.to_string()))?;
+        let mut variants = Vec::new();
+        if base.variant.is_empty() {
+            variants.push(Scenario::resolve(path, "", base.clone())?);
+        } else {
+            for v in &base.variant {
+                let mut merged = raw.clone();
+                if let toml::Value::Table(t) = &mut merged {
+                    t.remove("variant");
+                }
+                deep_merge(&mut merged, &toml::Value::Table(v.set.clone()));
+                let spec: ScenarioFile = merged.try_into().map_err(|e: toml::de::Error| {
+                    err(
+                        &format!("variant {:?}", v.label),
+                        format!(
+                            "its `set` does not fit the scenario: {}",
+                            e.to_string().trim_end()
+                        ),
+                    )
+                })?;
+                let mut spec = spec;
+                spec.paper.clear();
+                spec.plot.clear();
+                variants.push(Scenario::resolve(path, &v.label, spec)?);
+            }
+        }
+        let labels: Vec<&str> = variants.iter().map(|v| v.label.as_str()).collect();
+        for (k, c) in base.paper.iter().enumerate() {
+            if let Some(l) = &c.variant {
+                if !labels.contains(&l.as_str()) {
+                    return Err(err(
+                        &format!("paper[{k}].variant"),
+                        format!("no variant is labelled {l:?}; the labels are {labels:?}"),
+                    ));
+                }
+            }
+        }
+        Ok(ScenarioSet {
+            file: path.to_path_buf(),
+            base,
+            variants,
+        })
+    }
+}
+
+impl Scenario {
+    fn resolve(path: &Path, label: &str, spec: ScenarioFile) -> Result<Scenario, ScenarioError> {
+        let fname = path.display().to_string();
+        let vtag = if label.is_empty() {
+            String::new()
+        } else {
+            format!("variant {label:?}: ")
+        };
+        let err = |key: &str, reason: String| ScenarioError {
+            file: fname.clone(),
+            key: format!("{vtag}{key}: "),
+            reason,
+        };
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let robot_path = dir.join(&spec.model);
+        if !robot_path.exists() {
+            return Err(err(
+                "model",
+                format!("the model file {} does not exist", robot_path.display()),
+            ));
+        }
+        let robot = Model::from_file(&robot_path).map_err(|e| err("model", e.to_string()))?;
+        let controller_model = match &spec.controller_model {
+            None => robot.clone(),
+            Some(cm) => {
+                let base = match &cm.file {
+                    None => robot.clone(),
+                    Some(f) => {
+                        let p = dir.join(f);
+                        if !p.exists() {
+                            return Err(err(
+                                "controller_model.file",
+                                format!("the model file {} does not exist", p.display()),
+                            ));
+                        }
+                        Model::from_file(&p)
+                            .map_err(|e| err("controller_model.file", e.to_string()))?
+                    }
+                };
+                let mut bodies = base.body_specs();
+                for (k, ch) in cm.change.iter().enumerate() {
+                    let key = format!("controller_model.change[{k}]");
+                    let b = bodies
+                        .iter_mut()
+                        .find(|b| b.name == ch.body)
+                        .ok_or_else(|| {
+                            err(
+                                &format!("{key}.body"),
+                                format!("the model has no body {:?}", ch.body),
+                            )
+                        })?;
+                    if let Some(m) = ch.mass {
+                        b.mass = m;
+                    }
+                    if let Some(c) = ch.com {
+                        b.com = c;
+                    }
+                    if let Some(i) = ch.inertia {
+                        b.inertia = i;
+                    }
+                    if let Some(r) = ch.radius_of_gyration {
+                        if !(r.is_finite() && r >= 0.0) {
+                            return Err(err(
+                                &format!("{key}.radius_of_gyration"),
+                                format!("must be ≥ 0 m, got {r}"),
+                            ));
+                        }
+                        b.inertia = b.mass * r * r;
+                    }
+                }
+                Model::new(
+                    &format!("{} (controller's model)", base.name),
+                    base.gravity,
+                    &bodies,
+                    &format!("{fname} [controller_model]"),
+                )
+                .map_err(|e| err("controller_model", e.to_string()))?
+            }
+        };
+        if controller_model.dof() != robot.dof() {
+            return Err(err(
+                "controller_model",
+                format!(
+                    "has {} joints, the robot {}",
+                    controller_model.dof(),
+                    robot.dof()
+                ),
+            ));
+        }
+        let n = robot.dof();
+        if n < 2 {
+            return Err(err("model", "the robot has no actuated joint".into()));
+        }
+        let t = &spec.time;
+        if !(t.start.is_finite() && t.end.is_finite() && t.end > t.start) {
+            return Err(err(
+                "time",
+                format!(
+                    "needs start < end, got start = {}, end = {}",
+                    t.start, t.end
+                ),
+            ));
+        }
+        if !(t.output_dt > 0.0 && t.output_dt.is_finite()) {
+            return Err(err(
+                "time.output_dt",
+                format!("must be positive, got {}", t.output_dt),
+            ));
+        }
+        let ig = &spec.integrator;
+        if !(ig.rel_tol > 0.0
+            && ig.abs_tol > 0.0
+            && ig.rel_tol.is_finite()
+            && ig.abs_tol.is_finite())
+        {
+            return Err(err("integrator", "tolerances must be positive".into()));
+        }
+        let c = &spec.controller;
+        let poles = PoleSet::parse(&c.poles).map_err(|e| err("controller.poles", e.to_string()))?;
+        let zeros = if c.zeros.trim().is_empty() {
+            ZeroSet::none()
+        } else {
+            ZeroSet::parse(&c.zeros).map_err(|e| err("controller.zeros", e.to_string()))?
+        };
+        let motion = MotionGains::parse(&c.motion_poles)
+            .map_err(|e| err("controller.motion_poles", e.to_string()))?;
+        let check_w = |key: &str, w: &[f64]| -> Result<(), ScenarioError> {
+            tiptoe_core::BalanceMotion::new(&robot, w)
+                .map(|_| ())
+                .map_err(|e| err(key, e.to_string()))
+        };
+        if let Some(w) = &c.y2 {
+            check_w("controller.y2", w)?;
+        }
+        let mut last = f64::NEG_INFINITY;
+        for (k, r) in c.redefine.iter().enumerate() {
+            check_w(&format!("controller.redefine[{k}].y2"), &r.y2)?;
+            if !(r.at > last && r.at > t.start && r.at < t.end) {
+                return Err(err(
+                    &format!("controller.redefine[{k}].at"),
+                    format!(
+                        "must lie inside the time span, in increasing order; got {}",
+                        r.at
+                    ),
+                ));
+            }
+            last = r.at;
+        }
+        let f = &c.filter;
+        if let Some(tc) = f.Tc {
+            if !(tc > 0.0 && tc.is_finite()) {
+                return Err(err(
+                    "controller.filter.Tc",
+                    format!("must be positive, got {tc}"),
+                ));
+            }
+        }
+        if !(f.Tc_scale > 0.0 && f.Tc_scale.is_finite()) {
+            return Err(err(
+                "controller.filter.Tc_scale",
+                format!("must be positive, got {}", f.Tc_scale),
+            ));
+        }
+        for (key, v) in [
+            ("controller.filter.horizon", f.horizon),
+            ("controller.filter.dt", f.dt),
+        ] {
+            if let Some(v) = v {
+                if !(v > 0.0 && v.is_finite()) {
+                    return Err(err(key, format!("must be positive, got {v}")));
+                }
+            }
+        }
+        let s = &spec.servo;
+        match s.mode {
+            ServoMode::Continuous => {
+                if s.rate.is_some() || s.delay != 0.0 {
+                    return Err(err(
+                        "servo",
+                        "`rate` and `delay` need mode = \"sampled\"".into(),
+                    ));
+                }
+            }
+            ServoMode::Sampled => {
+                let rate = s.rate.ok_or_else(|| {
+                    err(
+                        "servo.rate",
+                        "sampled-data control needs a rate (Hz)".into(),
+                    )
+                })?;
+                if !(rate > 0.0 && rate.is_finite()) {
+                    return Err(err(
+                        "servo.rate",
+                        format!("must be a positive number of Hz, got {rate}"),
+                    ));
+                }
+            }
+        }
+        if !(s.delay >= 0.0 && s.delay.is_finite()) {
+            return Err(err(
+                "servo.delay",
+                format!("must be ≥ 0 s, got {}", s.delay),
+            ));
+        }
+        let se = &spec.sensors;
+        if !(se.qd1_noise_rms >= 0.0 && se.qd1_noise_rms.is_finite()) {
+            return Err(err(
+                "sensors.qd1_noise_rms",
+                format!("must be ≥ 0 deg/s, got {}", se.qd1_noise_rms),
+            ));
+        }
+        if se.qd1_noise_rms > 0.0 && s.mode != ServoMode::Sampled {
+            return Err(err(
+                "sensors.qd1_noise_rms",
+                "sensor noise needs sampled-data control (servo.mode = \"sampled\")".into(),
+            ));
+        }
+        if !se.q1_bias.is_finite() {
+            return Err(err("sensors.q1_bias", "must be finite".into()));
+        }
+        for (k, a) in spec.actuator.iter().enumerate() {
+            if a.joint < 2 || a.joint > n {
+                return Err(err(
+                    &format!("actuator[{k}].joint"),
+                    format!("must be an actuated joint 2..{n}, got {}", a.joint),
+                ));
+            }
+            if !(a.max_torque >= 0.0 && a.max_torque.is_finite()) {
+                return Err(err(
+                    &format!("actuator[{k}].max_torque"),
+                    format!("must be ≥ 0 N m, got {}", a.max_torque),
+                ));
+            }
+            if !(a.damping >= 0.0 && a.damping.is_finite()) {
+                return Err(err(
+                    &format!("actuator[{k}].damping"),
+                    format!("must be ≥ 0, got {}", a.damping),
+                ));
+            }
+        }
+        if spec.fall.max_lean.is_nan() || spec.fall.max_lean <= 0.0 {
+            return Err(err("fall.max_lean", "must be positive".into()));
+        }
+        let coords: Vec<String> = (2..=n).map(|k| format!("y{k}")).collect();
+        let mut command_specs: Vec<Option<CommandSpec>> = vec![None; n - 1];
+        for (k, ce) in spec.command.iter().enumerate() {
+            let idx = coords
+                .iter()
+                .position(|c| c == &ce.coordinate)
+                .ok_or_else(|| {
+                    err(
+                        &format!("command[{k}].coordinate"),
+                        format!(
+                            "the robot has no coordinate {:?}; it has {}",
+                            ce.coordinate,
+                            coords.join(", ")
+                        ),
+                    )
+                })?;
+            if command_specs[idx].is_some() {
+                return Err(err(
+                    &format!("command[{k}].coordinate"),
+                    format!("a second command for {:?}", ce.coordinate),
+                ));
+            }
+            command_specs[idx] = Some(CommandSpec {
+                initial: ce.initial,
+                segments: ce.segments.clone(),
+            });
+        }
+        let mut commands = Vec::new();
+        let mut specs = Vec::new();
+        for (idx, cs) in command_specs.into_iter().enumerate() {
+            let cs = cs.unwrap_or(CommandSpec {
+                initial: 0.0,
+                segments: vec![],
+            });
+            let cmd = cs
+                .build()
+                .map_err(|e| err(&format!("command {:?}", coords[idx]), e.to_string()))?;
+            commands.push(cmd);
+            specs.push(cs);
+        }
+        if let Some(q) = &spec.initial.q {
+            robot
+                .check_vector("initial.q", q)
+                .map_err(|e| err("initial.q", e.to_string()))?;
+        }
+        if let Some(qd) = &spec.initial.qd {
+            robot
+                .check_vector("initial.qd", qd)
+                .map_err(|e| err("initial.qd", e.to_string()))?;
+        }
+        Ok(Scenario {
+            file: path.to_path_buf(),
+            label: label.to_string(),
+            spec,
+            robot,
+            controller_model,
+            poles,
+            zeros,
+            motion,
+            commands,
+            command_specs: specs,
+        })
+    }
+}

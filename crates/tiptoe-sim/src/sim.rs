@@ -1,0 +1,539 @@
+//! The closed loop: the simulated robot (plant), the controller, and the servo between them (Drake's
+//! separation: the plant and the controller are separate objects, wired here).
+//!
+//! The robot is simulated in its own coordinates with joint 0 held (the foot neither slips nor lifts) and
+//! joint 1 passive; the torques come from the controller through the actuators' limits. Two servos:
+//! - **continuous**: the controller is evaluated at every integrator stage (the paper's Simulink runs);
+//! - **sampled**: the controller runs at a set rate on sensed values (with noise on q̇1, its integral in q1,
+//!   and a constant q1 bias), its output is applied after a set delay and held (zero-order hold).
+//!
+//! A robot that falls is an [`Outcome`], not an error.
+#![allow(non_snake_case)]
+
+use crate::ode::{Control, Dopri5, Dopri5Settings, OdeSystem, Outcome as OdeOutcome, Stats};
+use crate::reference::{References, W_at};
+use crate::scenario::{Scenario, ServoMode};
+use crate::trajectory::Trajectory;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::collections::VecDeque;
+use tiptoe_core::command::Derivs;
+use tiptoe_core::controller::{Controller, ControllerSettings, GainSchedule, Reference, Signals};
+use tiptoe_core::kinematics::{point_world, position_kinematics, velocity_kinematics};
+use tiptoe_core::{balanced_q1, forward_dynamics, h_and_c, summary, Model, Workspace};
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "outcome", rename_all = "kebab-case")]
+pub enum Outcome {
+    /// Reached the end of the time span.
+    Completed,
+    /// The robot fell: the CoM leaned past the limit or a body reached the ground.
+    Fell {
+        /// When (s).
+        t: f64,
+        /// How.
+        reason: String,
+    },
+    /// The controller could not act (e.g. D = 0: the balance motion no longer moves the CoM).
+    ControllerFailed {
+        /// When (s).
+        t: f64,
+        /// Why.
+        reason: String,
+    },
+    /// The state became non-finite or the integrator could not continue.
+    Diverged {
+        /// When (s).
+        t: f64,
+        /// What the integrator reported.
+        reason: String,
+    },
+}
+
+impl Outcome {
+    /// The time of a fall (or failure), if the run did not complete.
+    pub fn end_time(&self) -> Option<f64> {
+        match self {
+            Outcome::Completed => None,
+            Outcome::Fell { t, .. }
+            | Outcome::ControllerFailed { t, .. }
+            | Outcome::Diverged { t, .. } => Some(*t),
+        }
+    }
+}
+
+/// The result of one run.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// The sampled trajectory.
+    pub trajectory: Trajectory,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Integrator statistics.
+    pub stats: Stats,
+    /// Number of controller evaluations.
+    pub controller_ticks: usize,
+    /// The acausal filter's Tc (s).
+    pub Tc_filter: f64,
+}
+
+/// The robot and everything between it and the controller, as an ODE in x = (q, q̇).
+struct Loop {
+    robot: Model,
+    ws: Workspace,
+    controller: Controller,
+    refs: References,
+    continuous: bool,
+    n: usize,
+    /// torque limits per actuated joint (index 0 = joint 2): (max, damping)
+    limits: Vec<Option<(f64, f64)>>,
+    /// The torque request the actuators hold now (sampled) or the current one (continuous), τ2..τn.
+    tau_cmd: Vec<f64>,
+    /// The controller's latest output (reaches `tau_cmd` after the servo delay).
+    tau_new: Vec<f64>,
+    tau_applied: Vec<f64>,
+    saturated: Vec<bool>,
+    q1_bias: f64,
+    /// sensor error in q1 from the integrated q̇1 noise (rad), and the current q̇1 noise (rad/s)
+    q1_drift: f64,
+    qd1_noise: f64,
+    y3c: Vec<Derivs>,
+    y3d_f: Vec<f64>,
+    sensed_q: Vec<f64>,
+    sensed_qd: Vec<f64>,
+    tau_full: Vec<f64>,
+    error: Option<(f64, String)>,
+    ticks: usize,
+    last_signals: Signals,
+}
+
+impl Loop {
+    /// Evaluate the controller on the sensed state at t; writes `tau_new` (and `tau_cmd` when continuous).
+    fn control(&mut self, t: f64, x: &[f64]) -> bool {
+        let n = self.n;
+        self.sensed_q.copy_from_slice(&x[..n]);
+        self.sensed_qd.copy_from_slice(&x[n..]);
+        self.sensed_q[0] += self.q1_bias + self.q1_drift;
+        self.sensed_qd[0] += self.qd1_noise;
+        let y2f = self.refs.filtered(0, t);
+        for k in 0..n - 2 {
+            self.y3c[k] = self.refs.command(k + 1, t);
+            self.y3d_f[k] = self.refs.filtered(k + 1, t).qd;
+        }
+        let r = Reference {
+            y2f,
+            y3c: &self.y3c,
+            y3d_f: &self.y3d_f,
+        };
+        self.ticks += 1;
+        match self
+            .controller
+            .tick(&self.sensed_q, &self.sensed_qd, &r, &mut self.tau_new)
+        {
+            Ok(s) => {
+                self.last_signals = *s;
+                if self.continuous {
+                    self.tau_cmd.copy_from_slice(&self.tau_new);
+                }
+                true
+            }
+            Err(e) => {
+                if self.error.is_none() {
+                    self.error = Some((t, e.to_string()));
+                }
+                false
+            }
+        }
+    }
+
+    /// The actuators: τ within -b q̇ ± τmax.
+    fn actuate(&mut self, qd: &[f64]) {
+        for k in 0..self.n - 1 {
+            let want = self.tau_cmd[k];
+            let (tau, sat) = match self.limits[k] {
+                Some((max, b)) => {
+                    let centre = -b * qd[k + 1];
+                    let t = want.clamp(centre - max, centre + max);
+                    (t, t != want)
+                }
+                None => (want, false),
+            };
+            self.tau_applied[k] = tau;
+            self.saturated[k] = sat;
+        }
+    }
+}
+
+impl OdeSystem for Loop {
+    fn dim(&self) -> usize {
+        2 * self.n
+    }
+
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let n = self.n;
+        if self.continuous && !self.control(t, x) {
+            dx.fill(f64::NAN);
+            return;
+        }
+        self.actuate(&x[n..]);
+        self.tau_full[0] = 0.0;
+        self.tau_full[1..].copy_from_slice(&self.tau_applied);
+        dx[..n].copy_from_slice(&x[n..]);
+        match forward_dynamics(&self.robot, &mut self.ws, &x[..n], &x[n..], &self.tau_full) {
+            Ok(qdd) => dx[n..].copy_from_slice(qdd),
+            Err(_) => dx.fill(f64::NAN),
+        }
+    }
+}
+
+/// Fall detection on the true state.
+struct Watch {
+    model: Model,
+    ws: Workspace,
+    max_lean: f64,
+    ground: bool,
+}
+
+impl Watch {
+    fn check(&mut self, x: &[f64]) -> Option<String> {
+        let n = self.model.dof();
+        if x.iter().any(|v| !v.is_finite()) {
+            return Some("the state is not finite".into());
+        }
+        position_kinematics(&self.model, &mut self.ws, &x[..n]);
+        velocity_kinematics(&self.model, &mut self.ws, &x[n..]);
+        let s = summary(&self.model, &self.ws);
+        let lean = s.com[0].atan2(s.com[1]);
+        if lean.abs() > self.max_lean {
+            return Some(format!(
+                "the CoM leaned {lean:.3} rad from the vertical (limit {:.3})",
+                self.max_lean
+            ));
+        }
+        if self.ground {
+            for i in 1..=n {
+                let tip = point_world(&self.ws, i, self.model.tip[i]);
+                let origin = self.ws.origin[i];
+                if tip[1] < -1e-9 || (i > 1 && origin[1] < -1e-9) {
+                    return Some(format!("body {:?} reached the ground", self.model.names[i]));
+                }
+            }
+        }
+        None
+    }
+}
+
+/// Column names of a trajectory of an n-joint robot.
+pub fn columns(n: usize) -> Vec<String> {
+    let mut c = vec!["t".to_string()];
+    let mut add = |p: &str, from: usize| c.extend((from..=n).map(|i| format!("{p}{i}")));
+    add("q", 1);
+    add("qd", 1);
+    add("tau", 2);
+    add("tau_cmd", 2);
+    add("sat", 2);
+    add("y", 2);
+    let mut c2: Vec<String> = (2..=n).map(|i| format!("y{i}c")).collect();
+    c.append(&mut c2);
+    for s in [
+        "qf", "u", "L", "Ld", "Ldd", "Lddd", "Y1", "Y2", "Tc", "Gv", "lean", "cx",
+    ] {
+        c.push(s.to_string());
+    }
+    c.extend((2..=n).map(|i| format!("Gv_q{i}")));
+    c
+}
+
+/// Run one resolved scenario. `progress` is called with the simulated time now and then.
+pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tiptoe_core::Error> {
+    let robot = s.robot.clone();
+    let n = robot.dof();
+    let spec = &s.spec;
+    let (t0, t1) = (spec.time.start, spec.time.end);
+    let sampled = spec.servo.mode == ServoMode::Sampled;
+    let period = if sampled {
+        1.0 / spec.servo.rate.unwrap_or(1000.0)
+    } else {
+        spec.controller.filter.dt.unwrap_or(1e-3)
+    };
+    let refs = References::new(s, spec.controller.filter.dt.unwrap_or(period))?;
+    let Tc_filter = refs.Tc_filter;
+
+    // initial state: the commands' initial configuration (or the given q), balanced if asked
+    let mut x0 = vec![0.0; 2 * n];
+    match &spec.initial.q {
+        Some(q) => x0[..n].copy_from_slice(q),
+        None => {
+            let qa = crate::reference::commanded_qa(s, t0);
+            x0[1..n].copy_from_slice(&qa);
+        }
+    }
+    if let Some(qd) = &spec.initial.qd {
+        x0[n..].copy_from_slice(qd);
+    }
+    if spec.initial.balanced {
+        let mut ws = Workspace::new(&robot);
+        x0[0] = balanced_q1(&robot, &mut ws, &x0[..n])?;
+    }
+
+    let schedule = match spec.controller.gains {
+        crate::scenario::GainsSpec::EveryTick => GainSchedule::EveryTick,
+        crate::scenario::GainsSpec::Fixed => GainSchedule::Fixed {
+            q: x0[..n].to_vec(),
+        },
+    };
+    let settings = ControllerSettings {
+        poles: s.poles.clone(),
+        zeros: s.zeros.clone(),
+        motion: s.motion,
+        balance_motion: Some(W_at(s, t0)),
+        schedule,
+    };
+    let controller = Controller::new(s.controller_model.clone(), &settings)?;
+    let mut limits = vec![None; n - 1];
+    for a in &spec.actuator {
+        limits[a.joint - 2] = Some((a.max_torque, a.damping));
+    }
+    let mut lp = Loop {
+        ws: Workspace::new(&robot),
+        robot: robot.clone(),
+        controller,
+        refs,
+        continuous: !sampled,
+        n,
+        limits,
+        tau_cmd: vec![0.0; n - 1],
+        tau_new: vec![0.0; n - 1],
+        tau_applied: vec![0.0; n - 1],
+        saturated: vec![false; n - 1],
+        q1_bias: spec.sensors.q1_bias,
+        q1_drift: 0.0,
+        qd1_noise: 0.0,
+        y3c: vec![Derivs::default(); n - 2],
+        y3d_f: vec![0.0; n - 2],
+        sensed_q: vec![0.0; n],
+        sensed_qd: vec![0.0; n],
+        tau_full: vec![0.0; n],
+        error: None,
+        ticks: 0,
+        last_signals: Signals::default(),
+    };
+    let mut watch = Watch {
+        ws: Workspace::new(&robot),
+        model: robot.clone(),
+        max_lean: spec.fall.max_lean,
+        ground: spec.fall.ground,
+    };
+    let ig = &spec.integrator;
+    let mut ode = Dopri5::new(
+        2 * n,
+        Dopri5Settings {
+            rel_tol: ig.rel_tol,
+            abs_tol: ig.abs_tol,
+            // ode45's default is a tenth of the whole span; we integrate in pieces, so state it once
+            max_step: Some(ig.max_step.unwrap_or(0.1 * (t1 - t0))),
+            ..Default::default()
+        },
+    )
+    .map_err(|e| tiptoe_core::Error::InvalidState {
+        what: "integrator".into(),
+        reason: e.to_string(),
+    })?;
+
+    let cols = columns(n);
+    let mut traj = Trajectory::new(cols.clone());
+    let dt_out = spec.time.output_dt;
+    let mut next_out_k: usize = 0;
+    let mut x = x0;
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.sensors.seed);
+    let sigma = spec.sensors.qd1_noise_rms.to_radians();
+    let delay = spec.servo.delay;
+    let mut pending: VecDeque<(f64, Vec<f64>)> = VecDeque::new();
+    let mut redefs: VecDeque<(f64, Vec<f64>)> = spec
+        .controller
+        .redefine
+        .iter()
+        .map(|r| (r.at, r.y2.clone()))
+        .collect();
+    let mut outcome = Outcome::Completed;
+    let mut t = t0;
+    let mut k_sample: usize = 0;
+    let eps = 1e-12 * (1.0 + t1.abs());
+    // in continuous mode the "sample" events are only progress/redefinition checkpoints
+    let checkpoint = if sampled { period } else { 0.05 };
+    let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
+    let mut last_progress = t0;
+
+    'outer: while t < t1 - eps {
+        // events at t: apply delayed outputs, redefine y2, sample
+        while let Some((ta, _)) = pending.front() {
+            if *ta <= t + eps {
+                let (_, tau) = pending.pop_front().unwrap_or_default();
+                lp.tau_cmd.copy_from_slice(&tau);
+            } else {
+                break;
+            }
+        }
+        while let Some((tr, _)) = redefs.front() {
+            if *tr <= t + eps {
+                let (_, w) = redefs.pop_front().unwrap_or_default();
+                if let Err(e) = lp.controller.set_balance_motion(&w) {
+                    outcome = Outcome::ControllerFailed {
+                        t,
+                        reason: e.to_string(),
+                    };
+                    break 'outer;
+                }
+            } else {
+                break;
+            }
+        }
+        let t_sample = t0 + k_sample as f64 * checkpoint;
+        if sampled && t_sample <= t + eps {
+            if sigma > 0.0 {
+                let z = gaussian(&mut rng);
+                lp.qd1_noise = sigma * z;
+                lp.q1_drift += lp.qd1_noise * period;
+            }
+            if !lp.control(t, &x) {
+                let (te, reason) = lp.error.clone().unwrap_or((t, "controller failed".into()));
+                outcome = Outcome::ControllerFailed { t: te, reason };
+                break;
+            }
+            if delay > 0.0 {
+                // the output reaches the actuators after the delay; until then the previous one is held
+                pending.push_back((t + delay, lp.tau_new.clone()));
+            } else {
+                lp.tau_cmd.copy_from_slice(&lp.tau_new);
+            }
+            lp.refs.tick();
+        }
+        while t0 + k_sample as f64 * checkpoint <= t + eps {
+            k_sample += 1;
+        }
+        // integrate to the next event
+        let mut t_next = (t0 + k_sample as f64 * checkpoint).min(t1);
+        if let Some((ta, _)) = pending.front() {
+            t_next = t_next.min(*ta);
+        }
+        if let Some((tr, _)) = redefs.front() {
+            t_next = t_next.min(*tr);
+        }
+        let mut fell: Option<(f64, String)> = None;
+        let dt_o = dt_out;
+        let res = ode.integrate(&mut lp, t, t_next, &mut x, |step| {
+            let mut buf = vec![0.0; step.y_new().len()];
+            loop {
+                let to = t0 + next_out_k as f64 * dt_o;
+                if to > step.t_new() + 1e-12 || to > t1 + 1e-12 {
+                    break;
+                }
+                if step.interpolate(to.max(step.t_old()), &mut buf).is_ok() {
+                    rows.push((to, buf.clone()));
+                }
+                next_out_k += 1;
+            }
+            if let Some(why) = watch.check(step.y_new()) {
+                fell = Some((step.t_new(), why));
+                return Control::Stop;
+            }
+            Control::Continue
+        });
+        flush_rows(&mut lp, &mut rows, &mut traj, s);
+        match res {
+            Ok(OdeOutcome::Completed) => {}
+            Ok(OdeOutcome::Stopped { t }) => {
+                let (tf, reason) = fell.take().unwrap_or((t, "stopped".into()));
+                outcome = Outcome::Fell { t: tf, reason };
+                break;
+            }
+            Ok(other) => {
+                outcome = match lp.error.clone() {
+                    Some((te, reason)) => Outcome::ControllerFailed { t: te, reason },
+                    None => Outcome::Diverged {
+                        t: t_next,
+                        reason: format!("{other:?}"),
+                    },
+                };
+                break;
+            }
+            Err(e) => {
+                outcome = Outcome::Diverged {
+                    t,
+                    reason: e.to_string(),
+                };
+                break;
+            }
+        }
+        t = t_next;
+        if t - last_progress > 0.1 {
+            progress(t);
+            last_progress = t;
+        }
+    }
+    // the last output sample at t1 if the run completed
+    let stats = ode.stats();
+    Ok(RunResult {
+        trajectory: traj,
+        outcome,
+        stats,
+        controller_ticks: lp.ticks,
+        Tc_filter,
+    })
+}
+
+/// A standard normal variate (Box-Muller), from ChaCha8 so runs are reproducible.
+fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = 1.0 - rng.gen::<f64>();
+    let u2: f64 = rng.gen::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// Turn buffered interpolated states into trajectory rows with every logged signal.
+fn flush_rows(lp: &mut Loop, rows: &mut Vec<(f64, Vec<f64>)>, traj: &mut Trajectory, s: &Scenario) {
+    let n = lp.n;
+    for (t, x) in rows.drain(..) {
+        if lp.continuous {
+            lp.control(t, &x);
+        }
+        lp.actuate(&x[n..]);
+        let sig = lp.last_signals;
+        let mut row = Vec::with_capacity(traj.columns.len());
+        row.push(t);
+        row.extend_from_slice(&x);
+        row.extend_from_slice(&lp.tau_applied);
+        row.extend_from_slice(&lp.tau_cmd);
+        row.extend(lp.saturated.iter().map(|&b| if b { 1.0 } else { 0.0 }));
+        let mut y = vec![0.0; n - 1];
+        lp.controller.balance_motion().y_from_qa(&x[1..n], &mut y);
+        row.extend_from_slice(&y);
+        for k in 0..n - 1 {
+            row.push(lp.refs.command(k, t).q);
+        }
+        let qf = if lp.continuous {
+            lp.refs.filtered(0, t).q
+        } else {
+            sig.qf
+        };
+        row.extend_from_slice(&[
+            qf, sig.u, sig.L, sig.Ld, sig.Ldd, sig.Lddd, sig.Y1, sig.Y2, sig.Tc, sig.Gv,
+        ]);
+        // lean, cx and the velocity gain of each joint from the true robot
+        h_and_c(&lp.robot, &mut lp.ws, &x[..n], &x[n..]);
+        let ws = &lp.ws;
+        let m = ws.IC[0].m;
+        let cx = ws.IC[0].h[0] / m - lp.robot.at[1][0];
+        let cy = ws.IC[0].h[1] / m - lp.robot.at[1][1];
+        row.push(cx.atan2(cy));
+        row.push(cx);
+        let (h01, h11) = (ws.H[(0, 1)], ws.H[(1, 1)]);
+        for j in 2..=n {
+            let d = ws.H[(1, j)] * h01 - h11 * ws.H[(0, j)];
+            row.push(-d / (m * h11));
+        }
+        traj.push(&row);
+    }
+    let _ = s;
+}
