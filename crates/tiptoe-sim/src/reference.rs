@@ -8,7 +8,8 @@
 use crate::scenario::{FilterKind, Scenario};
 use std::cell::RefCell;
 use tiptoe_core::command::{Command, Derivs};
-use tiptoe_core::filter::{ExactFilter, GridSettings, VaryingTcFilter};
+use tiptoe_core::command::Segment;
+use tiptoe_core::filter::{ExactFilter, GridSettings, StitchedFilter, TcSwitch, VaryingTcFilter};
 use tiptoe_core::preview::{PreviewFilter, PreviewSettings};
 use tiptoe_core::{balanced_q1, h_and_c, Balance, BalanceMotion, Error, Model, Workspace};
 
@@ -16,6 +17,7 @@ type TcFn = Box<dyn Fn(f64) -> f64>;
 
 enum Channel {
     Exact(ExactFilter),
+    Stitched(StitchedFilter),
     Varying(Box<VaryingTcFilter<TcFn>>),
     Online(Box<PreviewFilter>),
     Raw,
@@ -82,10 +84,14 @@ impl References {
         } * f.Tc_scale;
         let horizon = f.horizon.unwrap_or(4.0 * tc0);
         let mut channels = Vec::new();
-        for c in &s.commands {
+        for (k, c) in s.commands.iter().enumerate() {
             channels.push(match f.kind {
                 FilterKind::Exact => Channel::Exact(ExactFilter::new(c, tc0)?),
                 FilterKind::None => Channel::Raw,
+                FilterKind::Stitched => {
+                    let switches = ramp_switches(s, k, tc0, f.Tc_scale, model, &mut ws)?;
+                    Channel::Stitched(StitchedFilter::new(c, tc0, &switches)?)
+                }
                 FilterKind::Online => {
                     let mut p = PreviewFilter::new(PreviewSettings {
                         dt,
@@ -148,6 +154,7 @@ impl References {
     pub fn filtered(&self, k: usize, t: f64) -> Derivs {
         match &self.channels[k] {
             Channel::Exact(f) => f.eval(t),
+            Channel::Stitched(f) => f.eval(t),
             Channel::Varying(f) => f.eval(t),
             Channel::Online(p) => p.output(),
             Channel::Raw => self.commands[k].eval(t),
@@ -167,5 +174,39 @@ impl References {
     /// The preview horizon (s).
     pub fn horizon(&self) -> f64 {
         self.horizon
+    }
+}
+
+/// The Tc switches of the paper's §6.1 stitching for coordinate k: before each ramp (from the end of the
+/// previous segment) the Tc of the ramp's start configuration, from its midpoint the Tc of its end
+/// configuration, and the constant `tc0` again from the next non-ramp segment on. Where exactly the paper
+/// stitched is not stated; these switch times are our choice.
+fn ramp_switches(s: &Scenario, k: usize, tc0: f64, scale: f64, model: &Model, ws: &mut Workspace) -> Result<Vec<TcSwitch>, Error> {
+    let segs = &s.command_specs[k].segments;
+    let mut out: Vec<TcSwitch> = Vec::new();
+    let mut prev_end = s.spec.time.start;
+    for seg in segs {
+        let (a, d) = (seg.at(), seg.duration());
+        let is_ramp = matches!(seg, Segment::Ramp { .. } | Segment::RampTo { .. }) && d > 0.0;
+        if is_ramp {
+            let before = prev_end.max(a - 1.0).min(a);
+            let tc_a = tc_at(model, ws, &W_at(s, a + 1e-9), &commanded_qa(s, a))? * scale;
+            let tc_b = tc_at(model, ws, &W_at(s, a + d), &commanded_qa(s, a + d))? * scale;
+            push_switch(&mut out, before, tc_a);
+            push_switch(&mut out, a + 0.5 * d, tc_b);
+        } else if out.last().is_some_and(|w| w.Tc != tc0) {
+            push_switch(&mut out, a.max(prev_end), tc0);
+        }
+        prev_end = a + d;
+    }
+    Ok(out)
+}
+
+fn push_switch(out: &mut Vec<TcSwitch>, at: f64, Tc: f64) {
+    match out.last_mut() {
+        Some(last) if at <= last.at => {
+            last.Tc = Tc;
+        }
+        _ => out.push(TcSwitch { at, Tc }),
     }
 }

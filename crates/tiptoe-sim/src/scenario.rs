@@ -245,6 +245,9 @@ pub enum FilterKind {
     Exact,
     /// Reverse-time filter integrated with Tc evaluated along the previewed configuration.
     Varying,
+    /// The paper's §6.1 approximation: constant Tc (at the initial configuration) for steps and sines, and
+    /// for each ramp the values at its two ends, stitched so that q_f is continuous (q̇_f steps).
+    Stitched,
     /// The online preview filter a real robot runs, tick by tick.
     Online,
     /// No filter: u = qc + α1 q̇c + α2 q̈c (Eq 28, Fig 7).
