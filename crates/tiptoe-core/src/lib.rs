@@ -32,6 +32,7 @@
 //! assert!((b.Y1 - 4.0).abs() < 1e-12 && (b.Tc - 0.319275).abs() < 1e-6);
 //! # Ok::<(), tiptoe_core::Error>(())
 //! ```
+#![doc = include_str!("../../../README.md")]
 #![warn(missing_docs)]
 
 pub mod balance;
