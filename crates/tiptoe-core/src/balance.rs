@@ -217,7 +217,8 @@ impl Balance {
         self.Gv = -D / (m * self.H11);
         self.angular_velocity_gain = self.angular_gain(ws, motion);
         let scale = (H12 * self.H01).abs() + (self.H11 * H02).abs();
-        if !(D.abs() > D_ZERO * scale) {
+        // NaN (from a NaN state) counts as zero too
+        if D.is_nan() || scale.is_nan() || D.abs() <= D_ZERO * scale {
             self.Y1 = f64::NAN;
             self.Y2 = f64::NAN;
             self.Tc = f64::NAN;

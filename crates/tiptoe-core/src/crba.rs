@@ -9,6 +9,7 @@
 
 use crate::kinematics::position_kinematics;
 use crate::model::Model;
+use crate::spatial::Components;
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
@@ -24,41 +25,65 @@ pub fn crba<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64]) -> &'w DMatrix<
 /// Entries of H for pairs of joints on different branches are structurally zero: they are zero in a
 /// fresh [`Workspace`] and never written, so H is not cleared here.
 pub fn composite_inertia(model: &Model, ws: &mut Workspace) {
-    let n = model.dof();
-    let nb = n + 1;
-    ws.IC.copy_from_slice(&ws.I);
-    for i in (1..=n).rev() {
-        let ic = ws.IC[i];
-        ws.IC[model.parent[i]] += ic;
+    let nb = model.dof() + 1;
+    let parent = &model.parent[..nb];
+    let IC = &mut ws.IC[..nb];
+    IC.copy_from_slice(&ws.I);
+    for i in (1..nb).rev() {
+        let ic = IC[i];
+        IC[parent[i]] += ic;
     }
-    for i in 0..=n {
-        let F = ws.IC[i].mul_motion(ws.S[i]);
-        ws.F[i] = F;
-        ws.F_c.set(i, F.0);
+    for ((F, IC), s) in ws.F.iter_mut().zip(&*IC).zip(&ws.S) {
+        *F = IC.mul_motion(*s);
     }
     let h = ws.H.as_mut_slice(); // column-major: H[(r, c)] = h[r + c nb]
-    if model.is_chain() {
-        // the descendants of joint i are i+1..=n: column i on and below the diagonal is one contiguous
-        // run of dot products H_ji = s_iᵀ F_j, and the row above the diagonal is its mirror image.
-        for i in 0..nb {
-            let (left, col) = h.split_at_mut(i * nb);
-            let (above, below) = col[..nb].split_at_mut(i);
-            ws.F_c.dots(ws.S[i].0, i, below);
-            for (hji, col_j) in above.iter_mut().zip(left.chunks_exact(nb)) {
-                *hji = col_j[i];
-            }
+    if model.is_chain() && nb >= VECTORISED_CHAIN {
+        ws.S_c.copy_from(&ws.S);
+        ws.F_c.copy_from(&ws.F);
+        chain_columns(h, &ws.S_c, &ws.F_c);
+        return;
+    }
+    let (S, F) = (&ws.S[..nb], &ws.F[..nb]);
+    for i in 0..nb {
+        h[i + i * nb] = S[i].dot(F[i]);
+        let mut j = i;
+        while j != 0 {
+            j = parent[j];
+            let hji = S[j].dot(F[i]);
+            h[j + i * nb] = hji;
+            h[i + j * nb] = hji;
         }
-    } else {
-        for i in (0..=n).rev() {
-            let F = ws.F[i];
-            h[i + i * nb] = ws.S[i].dot(F);
-            let mut j = i;
-            while j != 0 {
-                j = model.parent[j];
-                let hij = ws.S[j].dot(F);
-                h[j + i * nb] = hij;
-                h[i + j * nb] = hij;
-            }
-        }
+    }
+}
+
+/// From this many bodies on, a chain's H is filled by [`chain_columns`]; below, the start-up cost of
+/// its vector loops outweighs what they save (measured: chains of 2-8 bodies are faster walking parents).
+const VECTORISED_CHAIN: usize = 16;
+
+/// The chain's H, column by column: `H_ji = s_jᵀ F_i` for j < i and `s_iᵀ F_j` for j ≥ i. A function of
+/// its own (not inlined) because as an argument `h` provably overlaps neither `S` nor `F`, so the loops are
+/// vectorised without run-time overlap checks.
+#[inline(never)]
+fn chain_columns(h: &mut [f64], S: &Components, F: &Components) {
+    let nb = S.w.len();
+    for (i, col) in h.chunks_exact_mut(nb).enumerate() {
+        let (above, below) = col.split_at_mut(i);
+        dots([F.w[i], F.x[i], F.y[i]], &S.w, &S.x, &S.y, above);
+        dots(
+            [S.w[i], S.x[i], S.y[i]],
+            &F.w[i..],
+            &F.x[i..],
+            &F.y[i..],
+            below,
+        );
+    }
+}
+
+/// `out[k] = u · (w_k, x_k, y_k)`, summed in the order of [`Motion::dot`](crate::spatial::Motion::dot) so
+/// that H comes out exactly symmetric.
+#[inline(always)]
+fn dots(u: [f64; 3], w: &[f64], x: &[f64], y: &[f64], out: &mut [f64]) {
+    for (((o, w), x), y) in out.iter_mut().zip(w).zip(x).zip(y) {
+        *o = w * u[0] + x * u[1] + y * u[2];
     }
 }

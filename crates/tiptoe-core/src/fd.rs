@@ -20,8 +20,8 @@ pub fn forward_dynamics<'w>(
 ) -> Result<&'w [f64]> {
     h_and_c(model, ws, q, qd);
     let n = model.dof();
-    for i in 0..n {
-        ws.qdd[i] = tau[i] - ws.C[i + 1];
+    for (i, (qdd, tau)) in ws.qdd.iter_mut().zip(&tau[..n]).enumerate() {
+        *qdd = tau - ws.C[i + 1];
         for j in 0..=i {
             ws.chol[(i, j)] = ws.H[(i + 1, j + 1)];
         }
@@ -38,7 +38,7 @@ fn cholesky_solve_in_place(a: &mut nalgebra::DMatrix<f64>, b: &mut [f64]) -> Res
         for k in 0..j {
             d -= a[(j, k)] * a[(j, k)];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return Err(Error::InvalidState {
                 what: "H".into(),
                 reason: format!("the inertia matrix is not positive definite at joint {} (a massless body with a free joint?)", j + 1),

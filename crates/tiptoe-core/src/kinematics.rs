@@ -4,7 +4,7 @@
 #![allow(non_snake_case)]
 
 use crate::model::{Joint, Model};
-use crate::spatial::{rotate, Force, Inertia, Motion};
+use crate::spatial::{rotate, sin_cos, Force, Inertia, Motion};
 use crate::workspace::Workspace;
 use serde::Serialize;
 
@@ -12,51 +12,69 @@ use serde::Serialize;
 ///
 /// Body i's joint frame is the parent's frame moved by `at_i` and turned by `angle_i`. A revolute joint at
 /// world point p has axis `s = [1, p_y, -p_x]`; a prismatic joint along the unit world direction d has
-/// `s = [0, d_x, d_y]` (book §2.16).
+/// `s = [0, d_x, d_y]` (book §2.16). Absolute angles are sums, `θ_i = θ_λ(i) + angle_i (+ q_i)`, so each
+/// revolute body costs one sine and cosine and no product of rotations.
 pub fn position_kinematics(model: &Model, ws: &mut Workspace, q: &[f64]) {
-    ws.cs[0] = (1.0, 0.0);
-    ws.origin[0] = [0.0, 0.0];
-    ws.S[0] = Motion([0.0, 1.0, 0.0]);
-    ws.I[0] = Inertia::default();
-    for i in 1..=model.dof() {
-        let p = model.parent[i];
-        let (cp, sp) = ws.cs[p];
-        let op = ws.origin[p];
-        let at = rotate(cp, sp, model.at[i]);
+    let nb = model.dof() + 1;
+    // every per-body slice cut to nb, and q to n, so that indexing by i < nb needs no bounds checks
+    let (parent, joint, at, angle, angle_cs) = (
+        &model.parent[..nb],
+        &model.joint[..nb],
+        &model.at[..nb],
+        &model.angle[..nb],
+        &model.angle_cs[..nb],
+    );
+    let (mass, com, inertia, q) = (
+        &model.mass[..nb],
+        &model.com[..nb],
+        &model.inertia[..nb],
+        &q[..nb - 1],
+    );
+    let (theta, cs, origin) = (&mut ws.theta[..nb], &mut ws.cs[..nb], &mut ws.origin[..nb]);
+    let (S, I) = (&mut ws.S[..nb], &mut ws.I[..nb]);
+    theta[0] = 0.0;
+    cs[0] = (1.0, 0.0);
+    origin[0] = [0.0, 0.0];
+    S[0] = Motion([0.0, 1.0, 0.0]);
+    I[0] = Inertia::default();
+    for i in 1..nb {
+        let p = parent[i];
+        assert!(p < i); // a valid Model's order (and it spares the bounds checks below)
+        let (cp, sp) = cs[p];
+        let op = origin[p];
+        let at = rotate(cp, sp, at[i]);
         let pj = [op[0] + at[0], op[1] + at[1]];
-        let (ca, sa) = model.angle_cs[i];
-        // joint frame orientation: parent's rotated by the fixed joint angle
-        let (cj, sj) = (cp * ca - sp * sa, sp * ca + cp * sa);
+        let theta_j = theta[p] + angle[i];
         let qi = q[i - 1];
-        let ((c, s), o, axis) = match model.joint[i] {
+        let (theta_i, (c, s), o, axis) = match joint[i] {
             Joint::Revolute => {
-                let (sq, cq) = qi.sin_cos();
+                let theta_i = theta_j + qi;
+                let (s, c) = sin_cos(theta_i);
+                (theta_i, (c, s), pj, Motion([1.0, pj[1], -pj[0]]))
+            }
+            Joint::PrismaticX | Joint::PrismaticY => {
+                // joint frame orientation: parent's rotated by the fixed joint angle
+                let (ca, sa) = angle_cs[i];
+                let (cj, sj) = (cp * ca - sp * sa, sp * ca + cp * sa);
+                let d = if joint[i] == Joint::PrismaticX {
+                    [cj, sj]
+                } else {
+                    [-sj, cj]
+                };
                 (
-                    (cj * cq - sj * sq, sj * cq + cj * sq),
-                    pj,
-                    Motion([1.0, pj[1], -pj[0]]),
+                    theta_j,
+                    (cj, sj),
+                    [pj[0] + qi * d[0], pj[1] + qi * d[1]],
+                    Motion([0.0, d[0], d[1]]),
                 )
             }
-            Joint::PrismaticX => (
-                (cj, sj),
-                [pj[0] + qi * cj, pj[1] + qi * sj],
-                Motion([0.0, cj, sj]),
-            ),
-            Joint::PrismaticY => (
-                (cj, sj),
-                [pj[0] - qi * sj, pj[1] + qi * cj],
-                Motion([0.0, -sj, cj]),
-            ),
         };
-        ws.cs[i] = (c, s);
-        ws.origin[i] = o;
-        ws.S[i] = axis;
-        let c_b = rotate(c, s, model.com[i]);
-        ws.I[i] = Inertia::from_com(
-            model.mass[i],
-            [o[0] + c_b[0], o[1] + c_b[1]],
-            model.inertia[i],
-        );
+        theta[i] = theta_i;
+        cs[i] = (c, s);
+        origin[i] = o;
+        S[i] = axis;
+        let c_b = rotate(c, s, com[i]);
+        I[i] = Inertia::from_com(mass[i], [o[0] + c_b[0], o[1] + c_b[1]], inertia[i]);
     }
 }
 

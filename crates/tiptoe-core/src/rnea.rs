@@ -12,7 +12,7 @@
 #![allow(non_snake_case)]
 
 use crate::crba::composite_inertia;
-use crate::kinematics::{position_kinematics, velocity_kinematics};
+use crate::kinematics::position_kinematics;
 use crate::model::Model;
 use crate::spatial::Motion;
 use crate::workspace::Workspace;
@@ -27,10 +27,9 @@ pub fn rnea<'w>(
     qdd: &[f64],
 ) -> &'w DVector<f64> {
     position_kinematics(model, ws, q);
-    velocity_kinematics(model, ws, qd);
     newton_euler(model, ws, qd, Some(qdd), model.gravity);
-    for i in 0..=model.dof() {
-        ws.tau[i] = ws.S[i].dot(ws.f[i]);
+    for ((tau, s), f) in ws.tau.iter_mut().zip(&ws.S).zip(&ws.f) {
+        *tau = s.dot(*f);
     }
     &ws.tau
 }
@@ -38,15 +37,14 @@ pub fn rnea<'w>(
 /// Both H and C (spatial_v2's `HandC`) with one kinematics pass, into `ws.H` and `ws.C`.
 pub fn h_and_c(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64]) {
     position_kinematics(model, ws, q);
-    velocity_kinematics(model, ws, qd);
     newton_euler(model, ws, qd, None, model.gravity);
-    for i in 0..=model.dof() {
-        ws.C[i] = ws.S[i].dot(ws.f[i]);
+    for ((C, s), f) in ws.C.iter_mut().zip(&ws.S).zip(&ws.f) {
+        *C = s.dot(*f);
     }
     composite_inertia(model, ws);
 }
 
-/// The passes of the RNEA after the kinematics; `qdd = None` means q̈ = 0.
+/// The passes of the RNEA after [`position_kinematics`] (velocities included); `qdd = None` means q̈ = 0.
 pub(crate) fn newton_euler(
     model: &Model,
     ws: &mut Workspace,
@@ -54,18 +52,28 @@ pub(crate) fn newton_euler(
     qdd: Option<&[f64]>,
     g: f64,
 ) {
-    let n = model.dof();
-    ws.a[0] = Motion([0.0, 0.0, g]);
-    ws.f[0] = Default::default();
-    for i in 1..=n {
-        let (s, v) = (ws.S[i], ws.v[i]);
-        let qdd_i = qdd.map_or(0.0, |a| a[i - 1]);
-        ws.a[i] = ws.a[model.parent[i]] + s * qdd_i + v.cross_motion(s) * qd[i - 1];
-        let I = ws.I[i];
-        ws.f[i] = I.mul_motion(ws.a[i]) + v.cross_force(I.mul_motion(v));
+    let nb = model.dof() + 1;
+    // slices cut to nb (q̇, q̈ to n) so that indexing by i < nb needs no bounds checks
+    let (parent, S, I, qd) = (&model.parent[..nb], &ws.S[..nb], &ws.I[..nb], &qd[..nb - 1]);
+    let qdd = qdd.map(|a| &a[..nb - 1]);
+    let (v, a, f) = (&mut ws.v[..nb], &mut ws.a[..nb], &mut ws.f[..nb]);
+    v[0] = Motion::ZERO;
+    a[0] = Motion([0.0, 0.0, g]);
+    f[0] = Default::default();
+    for i in 1..nb {
+        let p = parent[i];
+        assert!(p < i); // a valid Model's order (and it spares the bounds checks below)
+        let vJ = S[i] * qd[i - 1];
+        v[i] = v[p] + vJ;
+        // (v_i ×m s_i) q̇_i = v_λ(i) ×m vJ, as vJ ×m vJ = 0
+        a[i] = a[p] + v[p].cross_motion(vJ);
+        if let Some(qdd) = qdd {
+            a[i] = a[i] + S[i] * qdd[i - 1];
+        }
+        f[i] = I[i].mul_motion(a[i]) + v[i].cross_force(I[i].mul_motion(v[i]));
     }
-    for i in (1..=n).rev() {
-        let fi = ws.f[i];
-        ws.f[model.parent[i]] += fi;
+    for i in (1..nb).rev() {
+        let fi = f[i];
+        f[parent[i]] += fi;
     }
 }

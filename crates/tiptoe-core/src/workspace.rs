@@ -18,6 +18,8 @@ pub struct Workspace {
     pub origin: Vec<[f64; 2]>,
     /// Joint axes `s_i` in world coordinates.
     pub S: Vec<Motion>,
+    /// The joint axes again, stored by component for the CRBA's vectorised dot products.
+    pub S_c: Components,
     /// Body inertias in world coordinates.
     pub I: Vec<Inertia>,
     /// Composite inertias `I^c_i` of the subtrees (CRBA).
@@ -53,6 +55,7 @@ impl Workspace {
             cs: vec![(1.0, 0.0); nb],
             origin: vec![[0.0; 2]; nb],
             S: vec![Motion::ZERO; nb],
+            S_c: Components::zeros(nb),
             I: vec![Inertia::default(); nb],
             IC: vec![Inertia::default(); nb],
             F: vec![Force::default(); nb],

@@ -172,11 +172,8 @@ fn double_pendulum_matches_closed_form_on_random_states() {
                 ws.C[i],
                 c[i]
             );
-            for j in 0..3 {
-                assert!(
-                    (ws.H[(i, j)] - h[i][j]).abs() < 1e-12,
-                    "trial {trial} H{i}{j}"
-                );
+            for (j, hij) in h[i].iter().enumerate() {
+                assert!((ws.H[(i, j)] - hij).abs() < 1e-12, "trial {trial} H{i}{j}");
             }
         }
     }
