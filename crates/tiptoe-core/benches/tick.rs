@@ -11,9 +11,18 @@ use tiptoe_core::{Controller, ControllerSettings, GainSchedule, Model, Reference
 fn bench(c: &mut Criterion) {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/");
     let robots = vec![
-        ("flywheel", Model::from_file(format!("{root}flywheel.toml")).unwrap()),
-        ("triple-pendulum", Model::from_file(format!("{root}triple-pendulum.toml")).unwrap()),
-        ("chain-32", Model::chain(32, 1.0 / 32.0, 1.0 / 32.0).unwrap()),
+        (
+            "flywheel",
+            Model::from_file(format!("{root}flywheel.toml")).unwrap(),
+        ),
+        (
+            "triple-pendulum",
+            Model::from_file(format!("{root}triple-pendulum.toml")).unwrap(),
+        ),
+        (
+            "chain-32",
+            Model::chain(32, 1.0 / 32.0, 1.0 / 32.0).unwrap(),
+        ),
     ];
     let mut g = c.benchmark_group("control_tick");
     for (name, m) in robots {
@@ -29,7 +38,12 @@ fn bench(c: &mut Criterion) {
         // 1 kHz preview filters with a 4 Tc horizon, one per commanded coordinate (y2 and each y3)
         let mut filters: Vec<PreviewFilter> = (0..n - 1)
             .map(|k| {
-                let mut p = PreviewFilter::new(PreviewSettings { dt: 1e-3, Tc: 0.25, horizon: None }).unwrap();
+                let mut p = PreviewFilter::new(PreviewSettings {
+                    dt: 1e-3,
+                    Tc: 0.25,
+                    horizon: None,
+                })
+                .unwrap();
                 p.prefill(0.0, |t| 0.1 * (t + k as f64).sin());
                 p
             })
@@ -48,10 +62,19 @@ fn bench(c: &mut Criterion) {
                 }
                 for k in 0..n - 2 {
                     let d = filters[k + 1].output();
-                    y3c[k] = Derivs { q: 0.1 * (t + (k + 1) as f64).sin(), qd: 0.0, qdd: 0.0, qddd: 0.0 };
+                    y3c[k] = Derivs {
+                        q: 0.1 * (t + (k + 1) as f64).sin(),
+                        qd: 0.0,
+                        qdd: 0.0,
+                        qddd: 0.0,
+                    };
                     y3d_f[k] = d.qd;
                 }
-                let r = Reference { y2f: filters[0].output(), y3c: &y3c, y3d_f: &y3d_f };
+                let r = Reference {
+                    y2f: filters[0].output(),
+                    y3c: &y3c,
+                    y3d_f: &y3d_f,
+                };
                 let _ = controller.tick(black_box(&q), black_box(&qd), &r, &mut tau);
                 black_box(tau[0])
             })

@@ -4,7 +4,7 @@
 #![allow(non_snake_case)]
 
 use crate::model::{Joint, Model};
-use crate::spatial::{rotate, sin_cos, Force, Inertia, Motion};
+use crate::spatial::{rotate, Force, Inertia, Motion};
 use crate::workspace::Workspace;
 use serde::Serialize;
 
@@ -49,7 +49,7 @@ pub fn position_kinematics(model: &Model, ws: &mut Workspace, q: &[f64]) {
         let (theta_i, (c, s), o, axis) = match joint[i] {
             Joint::Revolute => {
                 let theta_i = theta_j + qi;
-                let (s, c) = sin_cos(theta_i);
+                let (s, c) = theta_i.sin_cos();
                 (theta_i, (c, s), pj, Motion([1.0, pj[1], -pj[0]]))
             }
             Joint::PrismaticX | Joint::PrismaticY => {

@@ -48,6 +48,21 @@ impl Model {
         }
     }
 
+    /// The model as a model file (TOML) that reads back to the same model.
+    pub fn to_toml_string(&self) -> String {
+        let mut s = format!("name = {:?}\ngravity = {:?}\n", self.name, self.gravity);
+        for b in self.body_specs() {
+            s.push_str(&format!(
+                "\n[[body]]\nname = {:?}\nparent = {:?}\njoint = {:?}\nat = [{:?}, {:?}]\nangle = {:?}\nmass = {:?}\ncom = [{:?}, {:?}]\ninertia = {:?}\n",
+                b.name, b.parent, b.joint.name(), b.at[0], b.at[1], b.angle, b.mass, b.com[0], b.com[1], b.inertia
+            ));
+            if let Some(t) = b.tip {
+                s.push_str(&format!("tip = [{:?}, {:?}]\n", t[0], t[1]));
+            }
+        }
+        s
+    }
+
     /// Parse a TOML model; `source` names it in errors.
     pub fn from_toml_str(text: &str, source: &str) -> Result<Model> {
         let value: toml::Value = toml::from_str(text).map_err(|e| Error::Syntax {
@@ -345,6 +360,14 @@ inertia = 0.25
                 assert!(msg.contains(n), "message {msg:?} lacks {n:?}");
             }
         }
+    }
+
+    #[test]
+    fn written_model_reads_back_identical() {
+        let m = Model::random_tree(7, 9).unwrap();
+        let back = Model::from_toml_str(&m.to_toml_string(), "<written>").unwrap();
+        assert_eq!(back.body_specs(), m.body_specs());
+        assert_eq!(back.gravity, m.gravity);
     }
 
     #[test]

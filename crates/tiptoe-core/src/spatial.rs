@@ -205,72 +205,6 @@ pub fn rotate(c: f64, s: f64, v: [f64; 2]) -> [f64; 2] {
     [c * v[0] - s * v[1], s * v[0] + c * v[1]]
 }
 
-/// `(sin x, cos x)`, as accurate as `f64::sin_cos` (within 1 ulp) but several times cheaper for the joint
-/// angles of a robot: Cody-Waite reduction by π/2 and the polynomial kernels of fdlibm (Sun, 1993; the
-/// ones musl uses), without glibc's save and restore of the floating-point environment on every call.
-/// Arguments beyond ±2¹⁹ π/2, where the three-part reduction would lose accuracy, and non-finite ones go
-/// to `f64::sin_cos`.
-#[inline]
-#[allow(clippy::excessive_precision)] // fdlibm's constants as published (each rounds to the intended double)
-pub fn sin_cos(x: f64) -> (f64, f64) {
-    const TO_INT: f64 = 1.5 / f64::EPSILON;
-    // π/2 = PIO2_1 + PIO2_2 + PIO2_3 (+ O(1e-32)): the first two have 33 significant bits, so their
-    // products with the quadrant number n < 2¹⁹ are exact.
-    const PIO2_1: f64 = 1.57079632673412561417e+00;
-    const PIO2_2: f64 = 6.07710050630396597660e-11;
-    const PIO2_3: f64 = 2.02226624871116645580e-21;
-    if x.is_nan() || x.abs() >= 823550.0 {
-        return x.sin_cos();
-    }
-    let n = (x * std::f64::consts::FRAC_2_PI + TO_INT) - TO_INT; // x / (π/2) rounded to the nearest integer
-    let r = (x - n * PIO2_1) - n * PIO2_2; // exact up to the last subtraction
-    let w = n * PIO2_3;
-    let y0 = r - w; // reduced argument, |y0| ≤ π/4, as head y0 and tail y1
-    let y1 = (r - y0) - w;
-    let (s, c) = (kernel_sin(y0, y1), kernel_cos(y0, y1));
-    match (n as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
-}
-
-/// sin(x + y) for |x| ≤ π/4 and |y| ≪ ulp(x) (fdlibm's `__kernel_sin`).
-#[inline(always)]
-#[allow(clippy::excessive_precision)]
-fn kernel_sin(x: f64, y: f64) -> f64 {
-    const S1: f64 = -1.66666666666666324348e-01;
-    const S2: f64 = 8.33333333332248946124e-03;
-    const S3: f64 = -1.98412698298579493134e-04;
-    const S4: f64 = 2.75573137070700676789e-06;
-    const S5: f64 = -2.50507602534068634195e-08;
-    const S6: f64 = 1.58969099521155010221e-10;
-    let z = x * x;
-    let w = z * z;
-    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
-    let v = z * x;
-    x - ((z * (0.5 * y - v * r) - y) - v * S1)
-}
-
-/// cos(x + y) for |x| ≤ π/4 and |y| ≪ ulp(x) (fdlibm's `__kernel_cos`, musl's form).
-#[inline(always)]
-#[allow(clippy::excessive_precision)]
-fn kernel_cos(x: f64, y: f64) -> f64 {
-    const C1: f64 = 4.16666666666666019037e-02;
-    const C2: f64 = -1.38888888888741095749e-03;
-    const C3: f64 = 2.48015872894767294178e-05;
-    const C4: f64 = -2.75573143513906633035e-07;
-    const C5: f64 = 2.08757232129817482790e-09;
-    const C6: f64 = -1.13596475577881948265e-11;
-    let z = x * x;
-    let w = z * z;
-    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    w + (((1.0 - w) - hz) + (z * r - x * y))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -303,41 +237,5 @@ mod tests {
         let lhs = v.cross_motion(m).dot(f);
         let rhs = -m.dot(v.cross_force(f));
         assert!((lhs - rhs).abs() < 1e-14);
-    }
-
-    /// The fast `sin_cos` against the standard library's over a wide range of angles: both are within an
-    /// ulp or so of the true value, so they may differ by ~2 ulp of 1 (4.4e-16); 1e-15 allows for that.
-    #[test]
-    fn sin_cos_matches_std() {
-        let mut worst: f64 = 0.0;
-        for k in -200_000..=200_000 {
-            for x in [
-                k as f64 * 1e-4,
-                k as f64 * 0.0137,
-                k as f64 * 3.7,
-                k as f64 * std::f64::consts::FRAC_PI_4,
-            ] {
-                let (s, c) = sin_cos(x);
-                let (s0, c0) = x.sin_cos();
-                worst = worst.max((s - s0).abs()).max((c - c0).abs());
-            }
-        }
-        assert!(worst < 1e-15, "worst difference {worst:e}");
-        for x in [
-            f64::NAN,
-            f64::INFINITY,
-            -f64::INFINITY,
-            1e6,
-            -3e9,
-            1e300,
-            0.0,
-            -0.0,
-        ] {
-            let ((s, c), (s0, c0)) = (sin_cos(x), x.sin_cos());
-            assert!(
-                (s == s0 || s.is_nan() && s0.is_nan()) && (c == c0 || c.is_nan() && c0.is_nan()),
-                "{x}"
-            );
-        }
     }
 }

@@ -306,7 +306,32 @@ pub fn write_results(run: &SetRun, dir: &Path) -> Result<PathBuf, RunError> {
                 trajectory_csv(&v.result).as_bytes(),
             )
             .map_err(|e| oerr(e.to_string()))?;
-        let resolved = toml::to_string_pretty(&sc.spec).map_err(|e| oerr(e.to_string()))?;
+        // self-contained: the models as files beside it, the controller's changes applied
+        let tag = if run.set.variants.len() == 1 {
+            String::new()
+        } else {
+            format!("-{}", slug(&v.label))
+        };
+        let (robot_file, ctrl_file) = (
+            format!("robot{tag}.toml"),
+            format!("controller-model{tag}.toml"),
+        );
+        staging
+            .write(&robot_file, sc.robot.to_toml_string().as_bytes())
+            .map_err(|e| oerr(e.to_string()))?;
+        let mut spec = sc.spec.clone();
+        spec.model = PathBuf::from(&robot_file);
+        if spec.controller_model.is_some() {
+            staging
+                .write(&ctrl_file, sc.controller_model.to_toml_string().as_bytes())
+                .map_err(|e| oerr(e.to_string()))?;
+            spec.controller_model = Some(crate::scenario::ControllerModelSpec {
+                file: Some(PathBuf::from(&ctrl_file)),
+                change: vec![],
+            });
+        }
+        spec.variant.clear();
+        let resolved = toml::to_string_pretty(&spec).map_err(|e| oerr(e.to_string()))?;
         let name = if run.set.variants.len() == 1 {
             "scenario.resolved.toml".to_string()
         } else {

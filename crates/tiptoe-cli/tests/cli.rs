@@ -1,0 +1,188 @@
+//! The `tiptoe` command as a user runs it.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tiptoe(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tiptoe"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("run tiptoe");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tiptoe-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn inspect_json_has_the_documented_keys_and_the_paper_values() {
+    let (code, out, err) = tiptoe(&["inspect", "models/flywheel.toml", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in [
+        "H",
+        "C",
+        "mass",
+        "com",
+        "L",
+        "D",
+        "Y1",
+        "Y2",
+        "Y3",
+        "Tc",
+        "Gv",
+        "angular_velocity_gain",
+    ] {
+        assert!(v.get(k).is_some(), "missing key {k}");
+    }
+    assert_eq!(v["H"].as_array().unwrap().len(), 3, "H includes joint 0");
+    // printed with full precision: the paper's values to their stated digits
+    assert!((v["Y1"].as_f64().unwrap() - 4.0).abs() < 1e-12);
+    assert!((v["Y2"].as_f64().unwrap() + 0.407747).abs() < 5e-7);
+    assert!((v["Tc"].as_f64().unwrap() - 0.319275).abs() < 5e-7);
+    assert!((v["Gv"].as_f64().unwrap() - 0.125).abs() < 1e-12);
+    assert!((v["angular_velocity_gain"].as_f64().unwrap() + 1.0 / 6.0).abs() < 1e-12);
+    assert_eq!(v["Y3"].as_array().unwrap().len(), 0);
+}
+
+#[test]
+fn inspect_balanced_table1_robot() {
+    let (code, out, err) = tiptoe(&[
+        "inspect",
+        "models/double-pendulum.toml",
+        "--q=0,-1.5707963267948966",
+        "--balanced",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["com"][0].as_f64().unwrap().abs() < 1e-12, "c_x = 0");
+    assert!(v["balanced_q1"].as_f64().is_some());
+    assert!((v["Tc"].as_f64().unwrap() - 0.2130).abs() < 5e-5);
+}
+
+#[test]
+fn design_json_reports_gains_and_computed_poles() {
+    let (code, out, err) = tiptoe(&[
+        "design",
+        "models/flywheel.toml",
+        "--poles=-1/Tc,-20,-20,-20",
+        "--zeros=-20,-20",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in [
+        "kdd", "kd", "kL", "kq", "alpha1", "alpha2", "Tc", "Y1", "Y2", "poles", "zeros",
+    ] {
+        assert!(v.get(k).is_some(), "missing key {k}");
+    }
+    assert!((v["alpha1"].as_f64().unwrap() - 0.1).abs() < 1e-12);
+    assert!((v["alpha2"].as_f64().unwrap() - 0.0025).abs() < 1e-12);
+    let poles = v["poles"].as_array().unwrap();
+    assert_eq!(poles.len(), 4);
+    // eigenvalues of the Eq 29 matrix: -1/Tc and a triple pole at -20 (perturbed by ~eps^(1/3))
+    let mut re: Vec<f64> = poles.iter().map(|p| p[0].as_f64().unwrap()).collect();
+    re.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    assert!((re[3] + 1.0 / 0.319275).abs() < 1e-4);
+    for r in &re[..3] {
+        assert!((r + 20.0).abs() < 1e-2, "{re:?}");
+    }
+}
+
+#[test]
+fn bad_inputs_name_the_cause() {
+    let dir = temp_dir("bad");
+    let bad = dir.join("robot.toml");
+    std::fs::write(
+        &bad,
+        "[[body]]\nname = \"a\"\nparent = \"ground\"\njoint = \"revolute\"\nmass = -1\n",
+    )
+    .unwrap();
+    let (code, _, err) = tiptoe(&["inspect", bad.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("robot.toml") && err.contains("mass") && err.contains("\"a\""),
+        "{err}"
+    );
+    let (code, _, err) = tiptoe(&["inspect", "models/flywheel.toml", "--q=0"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("--q") && err.contains("2 joints"), "{err}");
+    let (code, _, err) = tiptoe(&["design", "models/flywheel.toml", "--poles=-1/Tc,20,-20,-20"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("not stable"), "{err}");
+    // below the support the balance model does not exist: said clearly, no NaN, exit code 1
+    let (code, out, _) = tiptoe(&["inspect", "models/flywheel.toml", "--q=3,0"]);
+    assert_eq!(code, 1);
+    assert!(
+        out.contains("Tc is not real") && !out.contains("NaN"),
+        "{out}"
+    );
+}
+
+#[test]
+fn run_writes_the_results_whole() {
+    let dir = temp_dir("run");
+    let out = dir.join("fig12");
+    let (code, stdout, err) = tiptoe(&[
+        "run",
+        "scenarios/fig12-step-comparison.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("Completed"), "{stdout}");
+    for f in [
+        "trajectory.csv",
+        "metrics.json",
+        "scenario.resolved.toml",
+        "fig12.png",
+        "fig12.svg",
+    ] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    for c in [
+        "t", "q1", "q2", "qd1", "qd2", "tau2", "y2c", "qf", "L", "Y1", "Y2", "Tc", "sat2",
+    ] {
+        assert!(
+            header.split(',').any(|h| h == c),
+            "column {c} missing from {header}"
+        );
+    }
+    // the resolved scenario, with the model written beside it, runs again and gives the same trajectory
+    let again = dir.join("again");
+    let resolved = out.join("scenario.resolved.toml");
+    let (code, _, err) = tiptoe(&[
+        "run",
+        resolved.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(again.join("trajectory.csv")).unwrap(),
+        csv
+    );
+    // no staging directories left behind
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
