@@ -7,8 +7,8 @@
 
 use crate::scenario::{FilterKind, Scenario};
 use std::cell::RefCell;
-use tiptoe_core::command::{Command, Derivs};
 use tiptoe_core::command::Segment;
+use tiptoe_core::command::{Command, Derivs};
 use tiptoe_core::filter::{ExactFilter, GridSettings, StitchedFilter, TcSwitch, VaryingTcFilter};
 use tiptoe_core::preview::{PreviewFilter, PreviewSettings};
 use tiptoe_core::{balanced_q1, h_and_c, Balance, BalanceMotion, Error, Model, Workspace};
@@ -181,7 +181,14 @@ impl References {
 /// previous segment) the Tc of the ramp's start configuration, from its midpoint the Tc of its end
 /// configuration, and the constant `tc0` again from the next non-ramp segment on. Where exactly the paper
 /// stitched is not stated; these switch times are our choice.
-fn ramp_switches(s: &Scenario, k: usize, tc0: f64, scale: f64, model: &Model, ws: &mut Workspace) -> Result<Vec<TcSwitch>, Error> {
+fn ramp_switches(
+    s: &Scenario,
+    k: usize,
+    tc0: f64,
+    scale: f64,
+    model: &Model,
+    ws: &mut Workspace,
+) -> Result<Vec<TcSwitch>, Error> {
     let segs = &s.command_specs[k].segments;
     let mut out: Vec<TcSwitch> = Vec::new();
     let mut prev_end = s.spec.time.start;
