@@ -33,6 +33,7 @@ fn bench(c: &mut Criterion) {
             motion: MotionGains::parse("-20,-20").unwrap(),
             balance_motion: None,
             schedule: GainSchedule::EveryTick,
+            drift: None,
         };
         let mut controller = Controller::new(m, &settings).unwrap();
         // 1 kHz preview filters with a 4 Tc horizon, one per commanded coordinate (y2 and each y3)

@@ -57,6 +57,27 @@ pub struct ControllerSettings {
     pub balance_motion: Option<Vec<f64>>,
     /// When the balance gains are computed.
     pub schedule: GainSchedule,
+    /// Optional estimation of a slowly drifting error in the q1 reading (IMU drift, §5.3), which the
+    /// paper leaves as work to do. `None`: the reading is used as it is.
+    pub drift: Option<DriftCompensation>,
+}
+
+/// IMU drift compensation (beyond the paper, which suggests using "the steady-state error in the robot's
+/// tracking response as a measure of the drift", §5.3).
+///
+/// A robot that stays up has a bounded angular momentum, so the true L̇ = -m g c_x averages to zero; the
+/// L̇ the controller computes from a q1 reading that is off by b averages to m g c_y (b - b̂) instead
+/// (c_x shifts by -c_y δ when the robot turns by δ). So the estimate is updated once per tick as
+/// b̂ += dt · rate · L̇_sensed / (m g c_y), which converges to b with time constant 1/rate, and the
+/// controller uses q1 - b̂. The price: while the robot moves, the estimate also sees the true L̇ and moves
+/// by rate · ΔL / (m g c_y), so the rate must be slow compared with the motions (0.1-0.5 1/s for the
+/// flywheel). Only meaningful for a controller ticking at a fixed period (sampled-data control).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct DriftCompensation {
+    /// Convergence rate of the bias estimate (1/s).
+    pub rate: f64,
+    /// The tick period (s).
+    pub dt: f64,
 }
 
 /// The reference of one tick: what the preview filter and the motion planner provide.
@@ -107,6 +128,8 @@ pub struct Signals {
     pub q1dd: f64,
     /// The acceleration ÿ2 the controller commands (rad/s²).
     pub y2dd: f64,
+    /// The estimated error of the q1 reading, subtracted from it (rad); 0 without drift compensation.
+    pub q1_bias: f64,
 }
 
 /// The balance and motion controller (see the module docs).
@@ -122,6 +145,10 @@ pub struct Controller {
     fixed: Option<BalanceGains>,
     last_Tc: f64,
     signals: Signals,
+    drift: Option<DriftCompensation>,
+    /// The current estimate b̂ of the error in the q1 reading (rad); 0 without drift compensation.
+    q1_bias: f64,
+    q_corrected: Vec<f64>,
     // scratch, sized once
     y: Vec<f64>,
     yd: Vec<f64>,
@@ -164,6 +191,9 @@ impl Controller {
             fixed: None,
             last_Tc: f64::NAN,
             signals: Signals::default(),
+            drift: settings.drift,
+            q1_bias: 0.0,
+            q_corrected: vec![0.0; n],
             y: vec![0.0; n - 1],
             yd: vec![0.0; n - 1],
             ydd: vec![0.0; n - 1],
@@ -275,6 +305,9 @@ impl Controller {
         }
         let model = &self.model;
         let ws = &mut self.ws;
+        self.q_corrected.copy_from_slice(q);
+        self.q_corrected[0] -= self.q1_bias;
+        let q = self.q_corrected.as_slice();
         h_and_c(model, ws, q, qd);
         let b = &mut self.balance;
         let status = b.update(model, ws, &self.motion, qd);
@@ -284,6 +317,12 @@ impl Controller {
             Err(e) if !b.Y1.is_finite() => return Err(e),
             // c_y ≤ 0 (Tc imaginary): keep the last real Tc for the -1/Tc pole
             Err(_) => {}
+        }
+        if let Some(dc) = self.drift {
+            // b̂ += dt · rate · L̇_sensed / (m g c_y): see DriftCompensation
+            if b.cy > 0.0 {
+                self.q1_bias += dc.dt * dc.rate * b.Ld / (b.m * b.g * b.cy);
+            }
         }
         let g = model.gravity;
         let gains = match self.fixed {
@@ -353,6 +392,7 @@ impl Controller {
             kq: gains.kq,
             q1dd,
             y2dd,
+            q1_bias: self.q1_bias,
         };
         Ok(&self.signals)
     }

@@ -52,7 +52,9 @@ pub mod spatial;
 pub mod workspace;
 
 pub use balance::{balanced_q1, Balance, BalanceMotion};
-pub use controller::{Controller, ControllerSettings, GainSchedule, Reference, Signals};
+pub use controller::{
+    Controller, ControllerSettings, DriftCompensation, GainSchedule, Reference, Signals,
+};
 pub use crba::crba;
 pub use error::{Error, Result};
 pub use fd::forward_dynamics;

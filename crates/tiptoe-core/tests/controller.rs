@@ -40,6 +40,7 @@ fn settings(poles: &str, zeros: &str, W: Option<Vec<f64>>) -> ControllerSettings
         motion: MotionGains::parse("-20,-20").unwrap(),
         balance_motion: W,
         schedule: GainSchedule::EveryTick,
+        drift: None,
     }
 }
 

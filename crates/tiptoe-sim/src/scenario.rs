@@ -185,6 +185,10 @@ pub struct ControllerSpec {
     /// Redefinitions of y2 during the run.
     #[serde(default)]
     pub redefine: Vec<Redefine>,
+    /// IMU drift compensation: the rate (1/s) at which the controller estimates the error of the q1
+    /// reading from the mean of its L̇ (beyond the paper; needs sampled-data control).
+    #[serde(default)]
+    pub imu_drift_rate: Option<f64>,
 }
 fn default_motion_poles() -> String {
     "-20,-20".into()
@@ -757,6 +761,21 @@ impl Scenario {
                 if !(v > 0.0 && v.is_finite()) {
                     return Err(err(key, format!("must be positive, got {v}")));
                 }
+            }
+        }
+        if let Some(r) = c.imu_drift_rate {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(err(
+                    "controller.imu_drift_rate",
+                    format!("must be a positive rate (1/s), got {r}"),
+                ));
+            }
+            if spec.servo.mode != ServoMode::Sampled {
+                return Err(err(
+                    "controller.imu_drift_rate",
+                    "drift compensation updates once per tick: it needs servo.mode = \"sampled\""
+                        .into(),
+                ));
             }
         }
         let s = &spec.servo;

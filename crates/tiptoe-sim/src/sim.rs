@@ -238,7 +238,19 @@ pub fn columns(n: usize) -> Vec<String> {
     let mut c2: Vec<String> = (2..=n).map(|i| format!("y{i}c")).collect();
     c.append(&mut c2);
     for s in [
-        "qf", "u", "L", "Ld", "Ldd", "Lddd", "Y1", "Y2", "Tc", "Gv", "lean", "cx",
+        "qf",
+        "u",
+        "L",
+        "Ld",
+        "Ldd",
+        "Lddd",
+        "Y1",
+        "Y2",
+        "Tc",
+        "Gv",
+        "q1_bias_estimate",
+        "lean",
+        "cx",
     ] {
         c.push(s.to_string());
     }
@@ -290,6 +302,10 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
         motion: s.motion,
         balance_motion: Some(W_at(s, t0)),
         schedule,
+        drift: spec
+            .controller
+            .imu_drift_rate
+            .map(|rate| tiptoe_core::DriftCompensation { rate, dt: period }),
     };
     let controller = Controller::new(s.controller_model.clone(), &settings)?;
     let mut limits = vec![None; n - 1];
@@ -518,7 +534,17 @@ fn flush_rows(lp: &mut Loop, rows: &mut Vec<(f64, Vec<f64>)>, traj: &mut Traject
             sig.qf
         };
         row.extend_from_slice(&[
-            qf, sig.u, sig.L, sig.Ld, sig.Ldd, sig.Lddd, sig.Y1, sig.Y2, sig.Tc, sig.Gv,
+            qf,
+            sig.u,
+            sig.L,
+            sig.Ld,
+            sig.Ldd,
+            sig.Lddd,
+            sig.Y1,
+            sig.Y2,
+            sig.Tc,
+            sig.Gv,
+            sig.q1_bias,
         ]);
         // lean, cx and the velocity gain of each joint from the true robot
         h_and_c(&lp.robot, &mut lp.ws, &x[..n], &x[n..]);
