@@ -75,7 +75,7 @@ enum Command {
     Run {
         /// The scenario file (TOML).
         scenario: PathBuf,
-        /// Output directory (default out/<scenario name>).
+        /// Output directory (default `out/NAME`, NAME the scenario's name).
         #[arg(long)]
         out: Option<PathBuf>,
     },

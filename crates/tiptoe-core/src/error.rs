@@ -21,7 +21,7 @@ pub enum Error {
     /// A model file is not valid TOML / JSON, or has a field of the wrong type.
     #[error("{source_name}: {location}{reason}")]
     Syntax {
-        /// The file (or "<string>").
+        /// The file (or a description of where the text came from).
         source_name: String,
         /// "body 2 (\"flywheel\"): " or "" for the top level.
         location: String,
@@ -31,7 +31,7 @@ pub enum Error {
     /// A model file parses but describes an invalid robot.
     #[error("{source_name}: body {index} ({body:?}): field `{field}`: {reason}")]
     InvalidBody {
-        /// The file (or "<string>").
+        /// The file (or a description of where the text came from).
         source_name: String,
         /// 1-based position of the body in the file (= its joint number).
         index: usize,
@@ -45,7 +45,7 @@ pub enum Error {
     /// A model that is invalid as a whole (no body on the ground, a bad gravity value, ...).
     #[error("{source_name}: {reason}")]
     InvalidModel {
-        /// The file (or "<string>").
+        /// The file (or a description of where the text came from).
         source_name: String,
         /// What is wrong.
         reason: String,

@@ -4,7 +4,7 @@
 //!
 //! Parsing is serde with `deny_unknown_fields`, so a misspelt key is reported with its line; everything
 //! serde cannot know (a missing model file, a command for a coordinate the robot lacks, overlapping
-//! segments, unstable poles, a negative rate) is checked by [`Scenario::load`] before anything runs, and
+//! segments, unstable poles, a negative rate) is checked by [`ScenarioSet::load`] before anything runs, and
 //! each error names the file and the key.
 #![allow(non_snake_case)]
 
