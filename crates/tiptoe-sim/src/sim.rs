@@ -377,8 +377,10 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
     let mut t = t0;
     let mut k_sample: usize = 0;
     let eps = 1e-12 * (1.0 + t1.abs());
-    // in continuous mode the "sample" events are only progress/redefinition checkpoints
-    let checkpoint = if sampled { period } else { 0.05 };
+    // sampled: one integration per control period; continuous: one integration over the whole span
+    // (broken only at redefinitions of y2), as ode45 ran the paper's Simulink models
+    let checkpoint = if sampled { period } else { t1 - t0 };
+    let mut buf = vec![0.0; 2 * n];
     let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
     let mut last_progress = t0;
 
@@ -440,7 +442,6 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
         let mut fell: Option<(f64, String)> = None;
         let dt_o = dt_out;
         let res = ode.integrate(&mut lp, t, t_next, &mut x, |step| {
-            let mut buf = vec![0.0; step.y_new().len()];
             loop {
                 let to = t0 + next_out_k as f64 * dt_o;
                 if to > step.t_new() + 1e-12 || to > t1 + 1e-12 {
@@ -454,6 +455,10 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
             if let Some(why) = watch.check(step.y_new()) {
                 fell = Some((step.t_new(), why));
                 return Control::Stop;
+            }
+            if step.t_new() - last_progress > 0.1 {
+                progress(step.t_new());
+                last_progress = step.t_new();
             }
             Control::Continue
         });
@@ -484,10 +489,6 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
             }
         }
         t = t_next;
-        if t - last_progress > 0.1 {
-            progress(t);
-            last_progress = t;
-        }
     }
     // the last output sample at t1 if the run completed
     let stats = ode.stats();
