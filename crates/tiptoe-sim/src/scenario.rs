@@ -778,6 +778,17 @@ impl Scenario {
                 ));
             }
         }
+        if f.kind == FilterKind::Online {
+            let rate = match (spec.servo.mode, spec.servo.rate) {
+                (ServoMode::Sampled, Some(r)) => r,
+                _ => return Err(err("controller.filter.kind", "the online filter advances once per control tick: it needs servo.mode = \"sampled\" with a rate".into())),
+            };
+            if let Some(dt) = f.dt {
+                if (dt * rate - 1.0).abs() > 1e-9 {
+                    return Err(err("controller.filter.dt", format!("the online filter's samples must come once per tick: dt = {dt} s but the servo runs at {rate} Hz")));
+                }
+            }
+        }
         let s = &spec.servo;
         match s.mode {
             ServoMode::Continuous => {

@@ -193,6 +193,37 @@ fn negative_delay() {
 }
 
 #[test]
+fn online_filter_or_drift_compensation_without_a_sampled_servo() {
+    expect_error(
+        "online",
+        &edit(
+            "zeros = \"-20,-20\"",
+            "zeros = \"-20,-20\"\nfilter = { kind = \"online\" }",
+        ),
+        &["controller.filter.kind: ", "sampled"],
+    );
+    expect_error(
+        "online-dt",
+        &format!(
+            "{}\n[servo]\nmode = \"sampled\"\nrate = 200.0\n",
+            edit(
+                "zeros = \"-20,-20\"",
+                "zeros = \"-20,-20\"\nfilter = { kind = \"online\", dt = 0.001 }"
+            )
+        ),
+        &["controller.filter.dt: ", "200 Hz"],
+    );
+    expect_error(
+        "drift",
+        &edit(
+            "zeros = \"-20,-20\"",
+            "zeros = \"-20,-20\"\nimu_drift_rate = 0.5",
+        ),
+        &["controller.imu_drift_rate: ", "sampled"],
+    );
+}
+
+#[test]
 fn variant_with_a_typo_in_its_set() {
     expect_error(
         "variant",
