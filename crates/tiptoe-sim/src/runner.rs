@@ -231,7 +231,9 @@ pub fn figures(run: &SetRun) -> Vec<(String, Figure)> {
                     Some("first") => run.variants.iter().take(1).collect(),
                     Some(l) => run.variants.iter().filter(|v| v.label == l).collect(),
                 };
-                let many = which.len() > 1;
+                // name the variant in the legend whenever the figure can hold more than one
+                let many = which.len() > 1
+                    || (run.variants.len() > 1 && !matches!(ss.variant.as_deref(), Some("first")));
                 for v in which {
                     let traj = &v.result.trajectory;
                     let Some(y) = traj.col(&ss.signal) else {

@@ -266,6 +266,10 @@ pub struct Redefine {
     pub at: f64,
     /// The new direction W over q2..qn.
     pub y2: Vec<f64>,
+    /// Spread the change over this long (s), mixing the old and the new controllers' torques (beyond
+    /// the paper); 0 switches at once, as the paper did.
+    #[serde(default)]
+    pub blend: f64,
 }
 
 /// The initial state.
@@ -727,6 +731,12 @@ impl Scenario {
         let mut last = f64::NEG_INFINITY;
         for (k, r) in c.redefine.iter().enumerate() {
             check_w(&format!("controller.redefine[{k}].y2"), &r.y2)?;
+            if r.blend.is_nan() || r.blend < 0.0 || r.blend.is_infinite() {
+                return Err(err(
+                    &format!("controller.redefine[{k}].blend"),
+                    format!("must be ≥ 0 s, got {}", r.blend),
+                ));
+            }
             if !(r.at > last && r.at > t.start && r.at < t.end) {
                 return Err(err(
                     &format!("controller.redefine[{k}].at"),

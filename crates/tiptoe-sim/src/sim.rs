@@ -107,6 +107,19 @@ struct Loop {
     error: Option<(f64, String)>,
     ticks: usize,
     last_signals: Signals,
+    /// While a redefinition of y2 is being blended in: the controller with the old balance motion.
+    blend: Option<Blend>,
+}
+
+/// A redefinition of y2 spread over [t0, t1]: the controllers of the old and the new balance motion both
+/// run, on the same joint-space command expressed in their own coordinates, and the torques are mixed
+/// with a smooth weight s = 3σ² - 2σ³ (σ = (t - t0)/(t1 - t0)) from the old to the new. Torques are linear
+/// in the accelerations (τ = H q̈ + C), so this mixes the two controllers' planned accelerations.
+struct Blend {
+    old: Controller,
+    t0: f64,
+    t1: f64,
+    tau: Vec<f64>,
 }
 
 impl Loop {
@@ -128,12 +141,17 @@ impl Loop {
             y3d_f: &self.y3d_f,
         };
         self.ticks += 1;
-        match self
+        let result = self
             .controller
             .tick(&self.sensed_q, &self.sensed_qd, &r, &mut self.tau_new)
-        {
+            .copied();
+        let result = match (result, self.blend_weight(t)) {
+            (Ok(s), Some(w)) => self.blend_old(t, w).map(|()| s),
+            (r, _) => r,
+        };
+        match result {
             Ok(s) => {
-                self.last_signals = *s;
+                self.last_signals = s;
                 if self.continuous {
                     self.tau_cmd.copy_from_slice(&self.tau_new);
                 }
@@ -146,6 +164,67 @@ impl Loop {
                 false
             }
         }
+    }
+
+    /// The weight of the new controller at t while a blend is in progress.
+    fn blend_weight(&self, t: f64) -> Option<f64> {
+        let b = self.blend.as_ref()?;
+        if t >= b.t1 {
+            return None;
+        }
+        let sigma = ((t - b.t0) / (b.t1 - b.t0)).clamp(0.0, 1.0);
+        Some(sigma * sigma * (3.0 - 2.0 * sigma))
+    }
+
+    /// Run the old controller on the same command in its own coordinates and mix its torques into
+    /// `tau_new` with weight 1 - w.
+    fn blend_old(&mut self, t: f64, w: f64) -> Result<(), tiptoe_core::Error> {
+        let n = self.n;
+        let Some(b) = self.blend.as_mut() else {
+            return Ok(());
+        };
+        // the command in joint space (q_a = G_new y), then in the old coordinates (y_old = G_old⁻¹ q_a),
+        // for the filtered and the raw signals, each derivative separately (G is constant)
+        let new = self.controller.balance_motion();
+        let old = b.old.balance_motion().clone();
+        let mut filt = [vec![0.0; n - 1], vec![0.0; n - 1], vec![0.0; n - 1]];
+        let mut raw = [vec![0.0; n - 1], vec![0.0; n - 1], vec![0.0; n - 1]];
+        for k in 0..n - 1 {
+            let (f, c) = (self.refs.filtered(k, t), self.refs.command(k, t));
+            (filt[0][k], filt[1][k], filt[2][k]) = (f.q, f.qd, f.qdd);
+            (raw[0][k], raw[1][k], raw[2][k]) = (c.q, c.qd, c.qdd);
+        }
+        let mut qa = vec![0.0; n - 1];
+        for v in filt.iter_mut().chain(raw.iter_mut()) {
+            new.qa_from_y(v, &mut qa);
+            old.y_from_qa(&qa, v);
+        }
+        let y2f = Derivs {
+            q: filt[0][0],
+            qd: filt[1][0],
+            qdd: filt[2][0],
+            qddd: 0.0,
+        };
+        let y3c: Vec<Derivs> = (1..n - 1)
+            .map(|k| Derivs {
+                q: raw[0][k],
+                qd: raw[1][k],
+                qdd: raw[2][k],
+                qddd: 0.0,
+            })
+            .collect();
+        let y3d_f: Vec<f64> = (1..n - 1).map(|k| filt[1][k]).collect();
+        let r = Reference {
+            y2f,
+            y3c: &y3c,
+            y3d_f: &y3d_f,
+        };
+        b.old
+            .tick(&self.sensed_q, &self.sensed_qd, &r, &mut b.tau)?;
+        for (tn, to) in self.tau_new.iter_mut().zip(&b.tau) {
+            *tn = w * *tn + (1.0 - w) * to;
+        }
+        Ok(())
     }
 
     /// The actuators: τ within -b q̇ ± τmax.
@@ -335,6 +414,7 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
         error: None,
         ticks: 0,
         last_signals: Signals::default(),
+        blend: None,
     };
     let mut watch = Watch {
         ws: Workspace::new(&robot),
@@ -367,12 +447,13 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
     let sigma = spec.sensors.qd1_noise_rms.to_radians();
     let delay = spec.servo.delay;
     let mut pending: VecDeque<(f64, Vec<f64>)> = VecDeque::new();
-    let mut redefs: VecDeque<(f64, Vec<f64>)> = spec
+    let mut redefs: VecDeque<(f64, Vec<f64>, f64)> = spec
         .controller
         .redefine
         .iter()
-        .map(|r| (r.at, r.y2.clone()))
+        .map(|r| (r.at, r.y2.clone(), r.blend))
         .collect();
+    let mut blend_ends: VecDeque<f64> = VecDeque::new();
     let mut outcome = Outcome::Completed;
     let mut t = t0;
     let mut k_sample: usize = 0;
@@ -394,9 +475,21 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
                 break;
             }
         }
-        while let Some((tr, _)) = redefs.front() {
+        if lp.blend.as_ref().is_some_and(|b| t >= b.t1 - eps) {
+            lp.blend = None;
+        }
+        while let Some((tr, _, _)) = redefs.front() {
             if *tr <= t + eps {
-                let (_, w) = redefs.pop_front().unwrap_or_default();
+                let (_, w, blend) = redefs.pop_front().unwrap_or_default();
+                if blend > 0.0 {
+                    lp.blend = Some(Blend {
+                        old: lp.controller.clone(),
+                        t0: t,
+                        t1: t + blend,
+                        tau: vec![0.0; n - 1],
+                    });
+                    blend_ends.push_back(t + blend);
+                }
                 if let Err(e) = lp.controller.set_balance_motion(&w) {
                     outcome = Outcome::ControllerFailed {
                         t,
@@ -436,8 +529,14 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
         if let Some((ta, _)) = pending.front() {
             t_next = t_next.min(*ta);
         }
-        if let Some((tr, _)) = redefs.front() {
+        if let Some((tr, _, _)) = redefs.front() {
             t_next = t_next.min(*tr);
+        }
+        while blend_ends.front().is_some_and(|&te| te <= t + eps) {
+            blend_ends.pop_front();
+        }
+        if let Some(&te) = blend_ends.front() {
+            t_next = t_next.min(te);
         }
         let mut fell: Option<(f64, String)> = None;
         let dt_o = dt_out;
