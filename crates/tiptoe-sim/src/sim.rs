@@ -304,36 +304,36 @@ impl Watch {
     }
 }
 
-/// Column names of a trajectory of an n-joint robot.
+/// Column names of a trajectory of an n-joint robot: the state, the applied torques, the commands, the
+/// filtered command, the balance quantities and the saturation flags first, then the rest of what the
+/// controller computed and a few quantities of the true robot.
 pub fn columns(n: usize) -> Vec<String> {
+    let each = |p: &'static str, from: usize, suffix: &'static str| {
+        (from..=n).map(move |i| format!("{p}{i}{suffix}"))
+    };
     let mut c = vec!["t".to_string()];
-    let mut add = |p: &str, from: usize| c.extend((from..=n).map(|i| format!("{p}{i}")));
-    add("q", 1);
-    add("qd", 1);
-    add("tau", 2);
-    add("tau_cmd", 2);
-    add("sat", 2);
-    add("y", 2);
-    let mut c2: Vec<String> = (2..=n).map(|i| format!("y{i}c")).collect();
-    c.append(&mut c2);
-    for s in [
-        "qf",
-        "u",
-        "L",
-        "Ld",
-        "Ldd",
-        "Lddd",
-        "Y1",
-        "Y2",
-        "Tc",
-        "Gv",
-        "q1_bias_estimate",
-        "lean",
-        "cx",
-    ] {
-        c.push(s.to_string());
-    }
-    c.extend((2..=n).map(|i| format!("Gv_q{i}")));
+    c.extend(each("q", 1, ""));
+    c.extend(each("qd", 1, ""));
+    c.extend(each("tau", 2, ""));
+    c.extend(each("y", 2, "c"));
+    c.extend(["qf", "L", "Y1", "Y2", "Tc"].map(String::from));
+    c.extend(each("sat", 2, ""));
+    c.extend(each("tau_cmd", 2, ""));
+    c.extend(each("y", 2, ""));
+    c.extend(
+        [
+            "u",
+            "Ld",
+            "Ldd",
+            "Lddd",
+            "Gv",
+            "q1_bias_estimate",
+            "lean",
+            "cx",
+        ]
+        .map(String::from),
+    );
+    c.extend(each("Gv_q", 2, ""));
     c
 }
 
@@ -616,36 +616,23 @@ fn flush_rows(lp: &mut Loop, rows: &mut Vec<(f64, Vec<f64>)>, traj: &mut Traject
         }
         lp.actuate(&x[n..]);
         let sig = lp.last_signals;
-        let mut row = Vec::with_capacity(traj.columns.len());
-        row.push(t);
-        row.extend_from_slice(&x);
-        row.extend_from_slice(&lp.tau_applied);
-        row.extend_from_slice(&lp.tau_cmd);
-        row.extend(lp.saturated.iter().map(|&b| if b { 1.0 } else { 0.0 }));
-        let mut y = vec![0.0; n - 1];
-        lp.controller.balance_motion().y_from_qa(&x[1..n], &mut y);
-        row.extend_from_slice(&y);
-        for k in 0..n - 1 {
-            row.push(lp.refs.command(k, t).q);
-        }
         let qf = if lp.continuous {
             lp.refs.filtered(0, t).q
         } else {
             sig.qf
         };
-        row.extend_from_slice(&[
-            qf,
-            sig.u,
-            sig.L,
-            sig.Ld,
-            sig.Ldd,
-            sig.Lddd,
-            sig.Y1,
-            sig.Y2,
-            sig.Tc,
-            sig.Gv,
-            sig.q1_bias,
-        ]);
+        let mut row = Vec::with_capacity(traj.columns.len());
+        row.push(t);
+        row.extend_from_slice(&x);
+        row.extend_from_slice(&lp.tau_applied);
+        row.extend((0..n - 1).map(|k| lp.refs.command(k, t).q));
+        row.extend_from_slice(&[qf, sig.L, sig.Y1, sig.Y2, sig.Tc]);
+        row.extend(lp.saturated.iter().map(|&b| if b { 1.0 } else { 0.0 }));
+        row.extend_from_slice(&lp.tau_cmd);
+        let mut y = vec![0.0; n - 1];
+        lp.controller.balance_motion().y_from_qa(&x[1..n], &mut y);
+        row.extend_from_slice(&y);
+        row.extend_from_slice(&[sig.u, sig.Ld, sig.Ldd, sig.Lddd, sig.Gv, sig.q1_bias]);
         // lean, cx and the velocity gain of each joint from the true robot
         h_and_c(&lp.robot, &mut lp.ws, &x[..n], &x[n..]);
         let ws = &lp.ws;
