@@ -24,7 +24,7 @@
 //! The on-line filter for a robot, fed with samples of the future command, is in [`crate::preview`].
 #![allow(non_snake_case)]
 
-use crate::command::{poly_derivs, Command, Derivs};
+use crate::command::{Command, Derivs, Piece};
 use crate::{Error, Result};
 
 fn check_Tc(Tc: f64, what: &str) -> Result<()> {
@@ -91,18 +91,12 @@ fn kernel_moment(j: usize, u: f64, Tc: f64) -> f64 {
 /// The filtered signal on one piece of the command.
 #[derive(Debug, Clone, PartialEq)]
 struct FilterPiece {
+    /// The command on this piece (starting at t_k = `piece.t`).
+    piece: Piece,
     /// Start t_k of the piece (s).
     t: f64,
     /// End t_{k+1} of the piece (s) (+∞ for the last).
     t_next: f64,
-    /// The command's polynomial coefficients c_i on this piece.
-    c: Vec<f64>,
-    /// The command's sinusoid A sin(ωτ + φ).
-    A: f64,
-    /// ω (rad/s).
-    omega: f64,
-    /// φ (rad).
-    phi: f64,
     /// Particular solution for the sinusoid: Ps sin(ωτ + φ) + Pc cos(ωτ + φ).
     Ps: f64,
     /// See `Ps`.
@@ -114,16 +108,7 @@ struct FilterPiece {
 impl FilterPiece {
     /// The command on this piece at local time τ.
     fn command(&self, tau: f64) -> Derivs {
-        let mut d = poly_derivs(&self.c, tau);
-        if self.A != 0.0 {
-            let (s, c) = (self.omega * tau + self.phi).sin_cos();
-            let (A, w) = (self.A, self.omega);
-            d.q += A * s;
-            d.qd += A * w * c;
-            d.qdd -= A * w * w * s;
-            d.qddd -= A * w * w * w * c;
-        }
-        d
+        self.piece.eval_local(tau)
     }
 
     /// The sinusoid's bounded particular solution at local time τ.
@@ -131,14 +116,15 @@ impl FilterPiece {
         if self.Ps == 0.0 && self.Pc == 0.0 {
             return 0.0;
         }
-        let (s, c) = (self.omega * tau + self.phi).sin_cos();
+        let (s, c) = (self.piece.omega * tau + self.piece.phi).sin_cos();
         self.Ps * s + self.Pc * c
     }
 
     /// q_f at local time τ (see [`ExactFilter`]).
     fn value(&self, tau: f64, Tc: f64) -> f64 {
         let u = self.t_next - self.t - tau; // time left on the piece (∞ on the last)
-        let n = self.c.len();
+        let c = &self.piece.coefficients;
+        let n = c.len();
         // Polynomial part: Σ_j a_j I_j(u), a_j = p^(j)(τ)/j! = Σ_{m} C(m+j, j) c_{m+j} τ^m by Horner.
         let mut poly = 0.0;
         for j in 0..n {
@@ -146,7 +132,7 @@ impl FilterPiece {
             let mut binom = (1..=top).fold(1.0, |b, m| b * (m + j) as f64 / m as f64); // C(top+j, j)
             let mut a = 0.0;
             for m in (0..=top).rev() {
-                a = a * tau + binom * self.c[m + j];
+                a = a * tau + binom * c[m + j];
                 if m > 0 {
                     binom *= m as f64 / (m + j) as f64;
                 }
@@ -201,12 +187,9 @@ impl ExactFilter {
             let wT = p.omega * Tc;
             let g = p.A / (1.0 + wT * wT);
             pieces.push(FilterPiece {
+                piece: p.clone(),
                 t: p.t,
                 t_next: src.get(k + 1).map_or(f64::INFINITY, |n| n.t),
-                c: p.coefficients.clone(),
-                A: p.A,
-                omega: p.omega,
-                phi: p.phi,
                 Ps: g,
                 Pc: g * wT,
                 q_next: 0.0,
