@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use serde_json::json;
 use std::path::Path;
 use tiptoe_core::design::{Design, MotionGains, PoleSet, TransferFunction, ZeroSet};
-use tiptoe_core::{h_and_c, Balance, Workspace};
+use tiptoe_core::{Balance, Workspace};
 
 pub struct DesignArgs<'a> {
     pub poles: &'a str,
@@ -20,10 +20,7 @@ pub struct DesignArgs<'a> {
 pub fn run(path: &Path, s: &StateArgs, d: &DesignArgs, as_json: bool) -> Result<()> {
     let r = resolve(path, s)?;
     let model = &r.model;
-    let mut ws = Workspace::new(model);
-    h_and_c(model, &mut ws, &r.q, &r.qd);
-    let mut b = Balance::new(r.motion.n3());
-    b.update(model, &ws, &r.motion, &r.qd)
+    let b = Balance::at(model, &mut Workspace::new(model), &r.motion, &r.q, &r.qd)
         .with_context(|| format!("{} at q = {:?}", path.display(), r.q))?;
     let poles = PoleSet::parse(d.poles).context("--poles")?;
     let zeros = if d.zeros.trim().is_empty() {

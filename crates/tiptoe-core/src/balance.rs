@@ -170,6 +170,21 @@ impl Balance {
         }
     }
 
+    /// The balance model of `model` at (q, q̇): H and C into `ws`, then [`Balance::update`]. Allocates the
+    /// result (for design and analysis, not for a control tick).
+    pub fn at(
+        model: &Model,
+        ws: &mut Workspace,
+        motion: &BalanceMotion,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<Balance> {
+        crate::rnea::h_and_c(model, ws, q, qd);
+        let mut b = Balance::new(motion.n3());
+        b.update(model, ws, motion, qd)?;
+        Ok(b)
+    }
+
     /// Compute the balance model from `ws.H` (after `crba` or `h_and_c` at q) and the joint velocities.
     /// Errors where the model does not exist: D = 0 (the motion does not move the CoM, so balancing is
     /// physically impossible, §3.2) or c_y ≤ 0 (Tc is not real: the robot is not above its support).

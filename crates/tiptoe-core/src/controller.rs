@@ -174,11 +174,13 @@ impl Controller {
         let ff = match settings.zeros.feedforward(f64::NAN) {
             Ok(ff) => ff,
             Err(_) => {
-                let mut ws = Workspace::new(&model);
-                let zero = vec![0.0; n];
-                h_and_c(&model, &mut ws, &design_q, &zero);
-                let mut b = Balance::new(motion.n3());
-                b.update(&model, &ws, &motion, &zero)?;
+                let b = Balance::at(
+                    &model,
+                    &mut Workspace::new(&model),
+                    &motion,
+                    &design_q,
+                    &vec![0.0; n],
+                )?;
                 settings.zeros.feedforward(b.Tc)?
             }
         };
@@ -203,13 +205,8 @@ impl Controller {
             model,
         };
         if let GainSchedule::Fixed { q } = &settings.schedule {
-            let zero = vec![0.0; n];
-            h_and_c(&c.model, &mut c.ws, q, &zero);
-            c.balance.update(&c.model, &c.ws, &c.motion, &zero)?;
-            c.fixed = Some(
-                c.placement
-                    .gains(c.balance.Tc, c.balance.Y1, c.balance.Y2)?,
-            );
+            let b = Balance::at(&c.model, &mut c.ws, &c.motion, q, &vec![0.0; n])?;
+            c.fixed = Some(c.placement.gains(b.Tc, b.Y1, b.Y2)?);
         }
         Ok(c)
     }

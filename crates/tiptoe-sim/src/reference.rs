@@ -11,7 +11,7 @@ use tiptoe_core::command::Segment;
 use tiptoe_core::command::{Command, Derivs};
 use tiptoe_core::filter::{ExactFilter, GridSettings, StitchedFilter, TcSwitch, VaryingTcFilter};
 use tiptoe_core::preview::{PreviewFilter, PreviewSettings};
-use tiptoe_core::{balanced_q1, h_and_c, Balance, BalanceMotion, Error, Model, Workspace};
+use tiptoe_core::{balanced_q1, Balance, BalanceMotion, Error, Model, Workspace};
 
 type TcFn = Box<dyn Fn(f64) -> f64>;
 
@@ -38,11 +38,7 @@ pub fn tc_at(model: &Model, ws: &mut Workspace, W: &[f64], qa: &[f64]) -> Result
     let mut q = vec![0.0; n];
     q[1..].copy_from_slice(qa);
     q[0] = balanced_q1(model, ws, &q)?;
-    let zero = vec![0.0; n];
-    h_and_c(model, ws, &q, &zero);
-    let motion = BalanceMotion::new(model, W)?;
-    let mut b = Balance::new(motion.n3());
-    b.update(model, ws, &motion, &zero)?;
+    let b = Balance::at(model, ws, &BalanceMotion::new(model, W)?, &q, &vec![0.0; n])?;
     Ok(b.Tc)
 }
 
