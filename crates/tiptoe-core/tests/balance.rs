@@ -102,3 +102,47 @@ fn ill_posed_balance_is_an_error_not_nan() {
     let e = balance_at(&m, &[0.0; 3], &[1.0]).unwrap_err().to_string();
     assert!(e.contains("2 actuated joints"), "{e}");
 }
+
+/// Eq 45 is an identity of the joint-space momentum, for any velocities of any tree: with L and L̈ from
+/// rows 1 and 0 of H q̇ (Eqs 42-43), ẏ2 = Y1 L + Y2 L̈ - Y3·ẏ3. And Eq 24: an impulse on y2 with joint 0
+/// and y3 held changes ċx by Gv per unit change of ẏ2 (Eq 22 solved directly).
+#[test]
+fn eq45_and_the_velocity_gain_hold_on_random_trees() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut checked = 0;
+    for seed in 0..200u64 {
+        let n = 2 + (seed % 7) as usize;
+        let m = Model::random_tree(n, seed).unwrap();
+        let q: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let qd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+        let W: Vec<f64> = (0..n - 1).map(|k| if k == 0 { rng.gen_range(0.5..1.5) } else { rng.gen_range(-1.0..1.0) }).collect();
+        let motion = BalanceMotion::new(&m, &W).unwrap();
+        let mut ws = Workspace::new(&m);
+        let b = match Balance::at(&m, &mut ws, &motion, &q, &qd) {
+            Ok(b) => b,
+            // c_y ≤ 0 happens on random trees; D = 0 only by accident
+            Err(_) => continue,
+        };
+        let mut y = vec![0.0; n - 1];
+        let mut yd = vec![0.0; n - 1];
+        motion.y_from_qa(&q[1..], &mut y);
+        motion.y_from_qa(&qd[1..], &mut yd);
+        let y3_term: f64 = b.Y3.iter().zip(&yd[1..]).map(|(a, v)| a * v).sum();
+        let rhs = b.Y1 * b.L + b.Y2 * b.Ldd - y3_term;
+        // the identity is exact; rounding is amplified by 1/D (Y1, Y2, Y3 = ·/D), so compare relative to
+        // the size of the terms
+        let scale = (b.Y1 * b.L).abs() + (b.Y2 * b.Ldd).abs() + y3_term.abs() + yd[0].abs();
+        assert!((yd[0] - rhs).abs() <= 1e-9 * scale, "seed {seed}: ẏ2 {} vs {rhs}", yd[0]);
+        // Eq 22 directly: Δq̇1 from row 1 with ẏ2 = 1, y3 and joint 0 held; then Δċx = (row 0 of H Δq̇)/m
+        let H = &ws.H;
+        let dq1 = -b.H12 / b.H11;
+        let mut dpx = H[(0, 1)] * dq1;
+        for k in 0..n - 1 {
+            dpx += H[(0, k + 2)] * W[k];
+        }
+        assert!((dpx / b.m - b.Gv).abs() <= 1e-12 * (1.0 + b.Gv.abs()), "seed {seed}: Gv");
+        checked += 1;
+    }
+    assert!(checked > 50, "only {checked} random trees had a balance model");
+}
