@@ -116,7 +116,15 @@ fn eq45_and_the_velocity_gain_hold_on_random_trees() {
         let m = Model::random_tree(n, seed).unwrap();
         let q: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
         let qd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
-        let W: Vec<f64> = (0..n - 1).map(|k| if k == 0 { rng.gen_range(0.5..1.5) } else { rng.gen_range(-1.0..1.0) }).collect();
+        let W: Vec<f64> = (0..n - 1)
+            .map(|k| {
+                if k == 0 {
+                    rng.gen_range(0.5..1.5)
+                } else {
+                    rng.gen_range(-1.0..1.0)
+                }
+            })
+            .collect();
         let motion = BalanceMotion::new(&m, &W).unwrap();
         let mut ws = Workspace::new(&m);
         let b = match Balance::at(&m, &mut ws, &motion, &q, &qd) {
@@ -133,7 +141,11 @@ fn eq45_and_the_velocity_gain_hold_on_random_trees() {
         // the identity is exact; rounding is amplified by 1/D (Y1, Y2, Y3 = ·/D), so compare relative to
         // the size of the terms
         let scale = (b.Y1 * b.L).abs() + (b.Y2 * b.Ldd).abs() + y3_term.abs() + yd[0].abs();
-        assert!((yd[0] - rhs).abs() <= 1e-9 * scale, "seed {seed}: ẏ2 {} vs {rhs}", yd[0]);
+        assert!(
+            (yd[0] - rhs).abs() <= 1e-9 * scale,
+            "seed {seed}: ẏ2 {} vs {rhs}",
+            yd[0]
+        );
         // Eq 22 directly: Δq̇1 from row 1 with ẏ2 = 1, y3 and joint 0 held; then Δċx = (row 0 of H Δq̇)/m
         let H = &ws.H;
         let dq1 = -b.H12 / b.H11;
@@ -141,8 +153,14 @@ fn eq45_and_the_velocity_gain_hold_on_random_trees() {
         for k in 0..n - 1 {
             dpx += H[(0, k + 2)] * W[k];
         }
-        assert!((dpx / b.m - b.Gv).abs() <= 1e-12 * (1.0 + b.Gv.abs()), "seed {seed}: Gv");
+        assert!(
+            (dpx / b.m - b.Gv).abs() <= 1e-12 * (1.0 + b.Gv.abs()),
+            "seed {seed}: Gv"
+        );
         checked += 1;
     }
-    assert!(checked > 50, "only {checked} random trees had a balance model");
+    assert!(
+        checked > 50,
+        "only {checked} random trees had a balance model"
+    );
 }

@@ -77,6 +77,25 @@ pub struct ScenarioFile {
     /// Figures to draw.
     #[serde(default)]
     pub plot: Vec<PlotSpec>,
+    /// Pictures of the robot at chosen times, side by side (a film strip of the motion).
+    #[serde(default)]
+    pub snapshots: Vec<SnapshotSpec>,
+}
+
+/// A film strip: the robot drawn at each of `times`, left to right.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SnapshotSpec {
+    /// File name (without extension).
+    pub name: String,
+    /// Title.
+    #[serde(default)]
+    pub title: String,
+    /// The times (s).
+    pub times: Vec<f64>,
+    /// Which variant (label); default the first.
+    #[serde(default)]
+    pub variant: Option<String>,
 }
 
 /// The controller's own model: another file, and/or changes to bodies.
@@ -572,6 +591,7 @@ impl ScenarioSet {
                 let mut spec = spec;
                 spec.paper.clear();
                 spec.plot.clear();
+                spec.snapshots.clear();
                 variants.push(Scenario::resolve(path, &v.label, spec)?);
             }
         }
