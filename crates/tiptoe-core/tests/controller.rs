@@ -231,37 +231,62 @@ fn closed_loop_tracks_a_filtered_ramp_with_the_designed_delay() {
 
 #[test]
 fn a_tick_allocates_nothing() {
+    use tiptoe_core::preview::{PreviewFilter, PreviewSettings};
     let m = model("triple-pendulum.toml");
     let mut c = Controller::new(
         m,
         &settings("-1/Tc,-20,-20,-20", "-20,-20", Some(vec![1.0, -1.0])),
     )
     .unwrap();
-    let y3c = [Derivs {
-        q: 0.3,
-        qd: 0.1,
-        qdd: -0.2,
-        qddd: 0.0,
-    }];
-    let y3d_f = [0.05];
-    let r = Reference {
-        y2f: Derivs {
-            q: 0.2,
-            qd: 0.4,
-            qdd: -1.0,
-            qddd: 0.0,
-        },
-        y3c: &y3c,
-        y3d_f: &y3d_f,
-    };
+    // the whole tick of a robot loop: the online preview filters of y2 and y3, then the controller
+    let mut filters: Vec<PreviewFilter> = (0..2)
+        .map(|_| {
+            PreviewFilter::new(PreviewSettings {
+                dt: 1e-3,
+                Tc: 0.23,
+                horizon: None,
+            })
+            .unwrap()
+        })
+        .collect();
+    for f in &mut filters {
+        f.prefill(0.0, |t| 0.2 * t.sin());
+    }
     let mut tau = [0.0; 2];
-    c.tick(&[0.1, 0.2, 0.3], &[0.0, 0.1, 0.2], &r, &mut tau)
-        .unwrap();
-    let before = ALLOCS.with(|c| c.get());
-    for k in 0..1000 {
-        let x = k as f64 * 1e-3;
+    let mut tick = |c: &mut Controller, filters: &mut [PreviewFilter], k: usize| {
+        for f in filters.iter_mut() {
+            let t = f.next_sample_time();
+            f.tick(0.2 * t.sin());
+        }
+        let y3c = [Derivs {
+            q: 0.3,
+            qd: 0.1,
+            qdd: -0.2,
+            qddd: 0.0,
+        }];
+        let y3d_f = [filters[1].output().qd];
+        let r = Reference {
+            y2f: filters[0].output(),
+            y3c: &y3c,
+            y3d_f: &y3d_f,
+        };
+        let x = k as f64 * 1e-4;
         c.tick(&[0.1 + x, 0.2, 0.3 - x], &[0.0, 0.1, 0.2], &r, &mut tau)
             .unwrap();
+    };
+    tick(&mut c, &mut filters, 0);
+    // the counter does count this thread's allocations
+    let probe = ALLOCS.with(|c| c.get());
+    let boxed = std::hint::black_box(Box::new(1u64));
+    assert!(
+        ALLOCS.with(|c| c.get()) > probe,
+        "the counting allocator saw nothing"
+    );
+    drop(boxed);
+    let before = ALLOCS.with(|c| c.get());
+    // 5000 ticks: more than a 4 Tc window, so every chunk of the preview filter is rebuilt at least once
+    for k in 0..5000 {
+        tick(&mut c, &mut filters, k);
     }
     let after = ALLOCS.with(|c| c.get());
     assert_eq!(after - before, 0, "the control tick allocated");
