@@ -916,11 +916,25 @@ impl Scenario {
                 segments: ce.segments.clone(),
             });
         }
+        // a coordinate without a command holds its value in the initial state (0 if none is given)
+        let mut y0 = vec![0.0; n - 1];
+        if let Some(q) = &spec.initial.q {
+            if q.len() == n {
+                let w = c.y2.clone().unwrap_or_else(|| {
+                    let mut w = vec![0.0; n - 1];
+                    w[0] = 1.0;
+                    w
+                });
+                if let Ok(m) = tiptoe_core::BalanceMotion::new(&robot, &w) {
+                    m.y_from_qa(&q[1..], &mut y0);
+                }
+            }
+        }
         let mut commands = Vec::new();
         let mut specs = Vec::new();
         for (idx, cs) in command_specs.into_iter().enumerate() {
             let cs = cs.unwrap_or(CommandSpec {
-                initial: 0.0,
+                initial: y0[idx],
                 segments: vec![],
             });
             let cmd = cs
