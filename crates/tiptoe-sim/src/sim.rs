@@ -561,7 +561,7 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
             }
             Control::Continue
         });
-        flush_rows(&mut lp, &mut rows, &mut traj, s);
+        flush_rows(&mut lp, &mut rows, &mut traj);
         match res {
             Ok(OdeOutcome::Completed) => {}
             Ok(OdeOutcome::Stopped { t }) => {
@@ -589,7 +589,6 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
         }
         t = t_next;
     }
-    // the last output sample at t1 if the run completed
     let stats = ode.stats();
     Ok(RunResult {
         trajectory: traj,
@@ -608,7 +607,7 @@ fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
 }
 
 /// Turn buffered interpolated states into trajectory rows with every logged signal.
-fn flush_rows(lp: &mut Loop, rows: &mut Vec<(f64, Vec<f64>)>, traj: &mut Trajectory, s: &Scenario) {
+fn flush_rows(lp: &mut Loop, rows: &mut Vec<(f64, Vec<f64>)>, traj: &mut Trajectory) {
     let n = lp.n;
     for (t, x) in rows.drain(..) {
         if lp.continuous {
@@ -648,5 +647,4 @@ fn flush_rows(lp: &mut Loop, rows: &mut Vec<(f64, Vec<f64>)>, traj: &mut Traject
         }
         traj.push(&row);
     }
-    let _ = s;
 }
