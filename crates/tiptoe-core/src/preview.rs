@@ -118,7 +118,7 @@ pub struct PreviewFilter {
 
 /// The coefficient b = Tc(1 - ρ)/dt - ρ as a function of x = dt/Tc: (1 - e^{-x})/x - e^{-x}, by its
 /// series Σ_{n≥1} (-1)^{n+1} n xⁿ/(n+1)! for small x (the direct form cancels ~log10(2/x) digits).
-fn b_coefficient(x: f64) -> f64 {
+pub(crate) fn b_coefficient(x: f64) -> f64 {
     if x > 0.5 {
         return -(-x).exp_m1() / x - (-x).exp();
     }
@@ -372,6 +372,160 @@ impl PreviewFilter {
             q = self.y(k) + self.rho * q;
         }
         q
+    }
+}
+
+/// The online filter with a time constant that varies along the previewed path, for a real robot whose Tc
+/// changes as it moves (beyond the paper, which used a constant Tc or stitched constant pieces).
+///
+/// Each preview sample carries, besides q_c(t + k dt), the Tc of the configuration the command reaches
+/// there. On each sample interval Tc is taken as constant, the mean of its two ends (a midpoint rule, so
+/// the error is second order in dt like the interpolation's), and the exact recursion of
+/// [`PreviewFilter`] runs backwards over the whole window each tick:
+///
+/// q_f,k = ρ_k q_f,k+1 + a_k x_k + b_k x_{k+1},   ρ_k = e^{-dt/T_k},   T_k = (Tc_k + Tc_{k+1})/2.
+///
+/// The coefficients of a segment are computed once, when its far sample arrives, so a tick costs about
+/// 3N flops (N = horizon/dt; ~3000 at 1 kHz with a 1 s horizon, about a microsecond): the chunked sums of
+/// [`PreviewFilter`] need one ρ for the whole window. q̇_f = (q_f - q_c)/Tc exactly at the current time,
+/// and q̈_f = (q̇_f (1 - Ṫc) - q̇_c)/Tc from differentiating Tc q̇_f = q_f - q_c, with q̇_c and Ṫc by central
+/// differences of the samples; q⃛_f is not computed (0). Allocates only in `new`.
+#[derive(Debug, Clone)]
+pub struct VaryingPreviewFilter {
+    dt: f64,
+    N: usize,
+    /// Ring buffers of length N + 2: sample j of the window (j = 0 is t - dt, 1 is t, N + 1 is t + N dt).
+    x: Vec<f64>,
+    tc: Vec<f64>,
+    /// Coefficients (ρ, a, b) of the segment from window sample j to j + 1, stored at j's ring slot.
+    coef: Vec<[f64; 3]>,
+    head: usize,
+    t: f64,
+    out: Derivs,
+}
+
+impl VaryingPreviewFilter {
+    /// A filter ticking every `dt` (s) and looking `horizon` (s) ahead (rounded up to whole samples).
+    pub fn new(dt: f64, horizon: f64) -> Result<Self> {
+        if !(dt.is_finite() && dt > 0.0 && horizon.is_finite() && horizon > 0.0) {
+            return Err(Error::Command {
+                reason: format!("varying preview filter: dt and horizon must be positive, got dt = {dt} s, horizon = {horizon} s"),
+            });
+        }
+        let N = ((horizon / dt) - 1e-9).ceil().max(1.0) as usize;
+        let len = N + 2;
+        Ok(VaryingPreviewFilter {
+            dt,
+            N,
+            x: vec![0.0; len],
+            tc: vec![1.0; len],
+            coef: vec![[0.0; 3]; len],
+            head: 0,
+            t: 0.0,
+            out: Derivs::default(),
+        })
+    }
+
+    fn slot(&self, j: usize) -> usize {
+        (self.head + j) % self.x.len()
+    }
+
+    fn segment(&mut self, j: usize) {
+        let (i, k) = (self.slot(j), self.slot(j + 1));
+        let T = 0.5 * (self.tc[i] + self.tc[k]);
+        let xr = self.dt / T;
+        let rho = (-xr).exp();
+        let b = b_coefficient(xr);
+        self.coef[i] = [rho, 1.0 - rho - b, b];
+    }
+
+    fn check_tc(tc: f64, t: f64) -> Result<()> {
+        if tc.is_finite() && tc > 0.0 {
+            Ok(())
+        } else {
+            Err(Error::Command { reason: format!("varying preview filter: Tc must be positive and finite, got {tc} s at t = {t} s") })
+        }
+    }
+
+    /// Fill the window from the command and its Tc at time `t` (s): samples at t + k dt, k = -1..=N.
+    pub fn prefill(
+        &mut self,
+        t: f64,
+        mut qc: impl FnMut(f64) -> f64,
+        mut tc: impl FnMut(f64) -> f64,
+    ) -> Result<()> {
+        self.t = t;
+        self.head = 0;
+        for j in 0..self.x.len() {
+            let tj = t + (j as f64 - 1.0) * self.dt;
+            let v = tc(tj);
+            Self::check_tc(v, tj)?;
+            self.x[j] = qc(tj);
+            self.tc[j] = v;
+        }
+        for j in 0..self.N + 1 {
+            self.segment(j);
+        }
+        self.update();
+        Ok(())
+    }
+
+    /// The time of the sample the next [`VaryingPreviewFilter::tick`] takes (s).
+    pub fn next_sample_time(&self) -> f64 {
+        self.t + (self.N + 1) as f64 * self.dt
+    }
+
+    /// Advance by dt with the new far sample q_c and its Tc at [`next_sample_time`](Self::next_sample_time).
+    /// A Tc that is not positive keeps the previous far sample's (and says so in the error).
+    pub fn tick(&mut self, x_far: f64, tc_far: f64) -> Result<()> {
+        let t_far = self.next_sample_time();
+        let ok = Self::check_tc(tc_far, t_far);
+        let last_tc = self.tc[self.slot(self.N + 1)];
+        self.head = (self.head + 1) % self.x.len();
+        self.t += self.dt;
+        let far = self.slot(self.N + 1);
+        self.x[far] = x_far;
+        self.tc[far] = if ok.is_ok() { tc_far } else { last_tc };
+        self.segment(self.N);
+        self.update();
+        ok
+    }
+
+    fn update(&mut self) {
+        let mut q = self.x[self.slot(self.N + 1)];
+        for j in (1..=self.N).rev() {
+            let [rho, a, b] = self.coef[self.slot(j)];
+            q = rho * q + a * self.x[self.slot(j)] + b * self.x[self.slot(j + 1)];
+        }
+        let (x0, x1, x2) = (
+            self.x[self.slot(0)],
+            self.x[self.slot(1)],
+            self.x[self.slot(2)],
+        );
+        let (t0, t1, t2) = (
+            self.tc[self.slot(0)],
+            self.tc[self.slot(1)],
+            self.tc[self.slot(2)],
+        );
+        let qd = (q - x1) / t1;
+        let qcd = (x2 - x0) / (2.0 * self.dt);
+        let tcd = (t2 - t0) / (2.0 * self.dt);
+        self.out = Derivs {
+            q,
+            qd,
+            qdd: (qd * (1.0 - tcd) - qcd) / t1,
+            qddd: 0.0,
+        };
+    }
+
+    /// q_f, q̇_f, q̈_f at the current time.
+    pub fn output(&self) -> Derivs {
+        self.out
+    }
+
+    /// The current time (s).
+    pub fn time(&self) -> f64 {
+        self.t
     }
 }
 
@@ -672,5 +826,76 @@ mod tests {
             f.tick(0.42);
         }
         assert!((f.output().q - 0.42).abs() < 1e-13);
+    }
+
+    #[test]
+    fn varying_preview_with_constant_tc_is_the_preview_filter() {
+        let dt = 1e-3;
+        let qc = |t: f64| 0.3 * (2.0 * t).sin() + 0.1 * t;
+        let mut p = PreviewFilter::new(PreviewSettings {
+            dt,
+            Tc: TC,
+            horizon: Some(4.0 * TC),
+        })
+        .unwrap();
+        let mut v = VaryingPreviewFilter::new(dt, 4.0 * TC).unwrap();
+        p.prefill(0.0, qc);
+        v.prefill(0.0, qc, |_| TC).unwrap();
+        for _ in 0..3000 {
+            let t = p.next_sample_time();
+            assert!((v.next_sample_time() - t).abs() < 1e-9);
+            p.tick(qc(t));
+            v.tick(qc(t), TC).unwrap();
+            let (a, b) = (p.output(), v.output());
+            // the same exact recursion summed in a different order: rounding only (~N ε)
+            assert!((a.q - b.q).abs() < 1e-11, "{} vs {}", a.q, b.q);
+            assert!((a.qd - b.qd).abs() < 1e-9);
+            assert!((a.qdd - b.qdd).abs() < 1e-6 * (1.0 + a.qdd.abs()));
+        }
+    }
+
+    #[test]
+    fn varying_preview_matches_the_offline_varying_filter() {
+        use crate::filter::{GridSettings, VaryingTcFilter};
+        // a ramp and a sine while Tc drifts from 0.25 to 0.35 s and back
+        let cmd = Command::builder(0.0)
+            .ramp(0.5, 1.0, 1.0)
+            .sine(2.0, 1.0, 0.3, 2.0)
+            .build()
+            .unwrap();
+        let tc = |t: f64| 0.3 + 0.05 * (0.7 * t).sin();
+        let off = VaryingTcFilter::new(
+            &cmd,
+            tc,
+            GridSettings {
+                t_start: -1.0,
+                t_end: 12.0,
+                dt: 1e-3,
+            },
+        )
+        .unwrap();
+        let dt = 1e-3;
+        let mut v = VaryingPreviewFilter::new(dt, 12.0 * 0.35).unwrap();
+        v.prefill(-1.0, |t| cmd.value(t), tc).unwrap();
+        let mut worst: f64 = 0.0;
+        while v.time() < 5.0 {
+            let t = v.next_sample_time();
+            v.tick(cmd.value(t), tc(t)).unwrap();
+            worst = worst.max((v.output().q - off.eval(v.time()).q).abs());
+        }
+        // sampling: dt²/8 max|q̈c| (sine: 0.3 (2π)² ≈ 12 → 1.5e-6) plus the kinks of the ramp (dt²/4Tc ≈ 1e-6)
+        // plus the piecewise-constant Tc (second order); truncation e^{-12} ≈ 6e-6 × the later change (< 1)
+        assert!(worst < 2e-5, "largest difference {worst}");
+    }
+
+    #[test]
+    fn varying_preview_rejects_bad_tc() {
+        let mut v = VaryingPreviewFilter::new(1e-3, 1.0).unwrap();
+        assert!(v.prefill(0.0, |_| 0.0, |_| -1.0).is_err());
+        v.prefill(0.0, |_| 0.0, |_| 0.3).unwrap();
+        let e = v.tick(0.0, f64::NAN).unwrap_err().to_string();
+        assert!(e.contains("Tc"), "{e}");
+        assert!(v.output().q.is_finite());
+        assert!(VaryingPreviewFilter::new(0.0, 1.0).is_err());
     }
 }

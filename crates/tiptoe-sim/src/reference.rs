@@ -10,7 +10,7 @@ use std::cell::RefCell;
 use tiptoe_core::command::Segment;
 use tiptoe_core::command::{Command, Derivs};
 use tiptoe_core::filter::{ExactFilter, GridSettings, StitchedFilter, TcSwitch, VaryingTcFilter};
-use tiptoe_core::preview::{PreviewFilter, PreviewSettings};
+use tiptoe_core::preview::{PreviewFilter, PreviewSettings, VaryingPreviewFilter};
 use tiptoe_core::{balanced_q1, Balance, BalanceMotion, Error, Model, Workspace};
 
 type TcFn = Box<dyn Fn(f64) -> f64>;
@@ -20,12 +20,15 @@ enum Channel {
     Stitched(StitchedFilter),
     Varying(Box<VaryingTcFilter<TcFn>>),
     Online(Box<PreviewFilter>),
+    OnlineVarying(Box<VaryingPreviewFilter>),
     Raw,
 }
 
 /// Filters for every coordinate (index 0 = y2).
 pub struct References {
     commands: Vec<Command>,
+    /// Tc of the commanded configuration at a time (for the online varying filter).
+    tc_source: Option<TcFn>,
     channels: Vec<Channel>,
     /// The filter's (constant) time constant, or the value at the start for a varying one (s).
     pub Tc_filter: f64,
@@ -97,6 +100,23 @@ impl References {
                     p.prefill(t0, |t| c.value(t));
                     Channel::Online(Box::new(p))
                 }
+                FilterKind::OnlineVarying => {
+                    let mut p = VaryingPreviewFilter::new(dt, horizon)?;
+                    let (sc, m) = (s.clone(), model.clone());
+                    let ws = RefCell::new(Workspace::new(model));
+                    let scale = f.Tc_scale;
+                    let tc = move |t: f64| {
+                        tc_at(
+                            &m,
+                            &mut ws.borrow_mut(),
+                            &W_at(&sc, t),
+                            &commanded_qa(&sc, t),
+                        )
+                        .map_or(f64::NAN, |x| x * scale)
+                    };
+                    p.prefill(t0, |t| c.value(t), tc)?;
+                    Channel::OnlineVarying(Box::new(p))
+                }
                 FilterKind::Varying => {
                     // Tc along the previewed configuration, tabulated every 2 ms and interpolated linearly
                     let (ta, tb) = (t0, s.spec.time.end + horizon);
@@ -132,8 +152,25 @@ impl References {
                 }
             });
         }
+        let tc_source: Option<TcFn> = if f.kind == FilterKind::OnlineVarying {
+            let (sc, m) = (s.clone(), model.clone());
+            let ws = RefCell::new(Workspace::new(model));
+            let scale = f.Tc_scale;
+            Some(Box::new(move |t: f64| {
+                tc_at(
+                    &m,
+                    &mut ws.borrow_mut(),
+                    &W_at(&sc, t),
+                    &commanded_qa(&sc, t),
+                )
+                .map_or(f64::NAN, |x| x * scale)
+            }))
+        } else {
+            None
+        };
         Ok(References {
             commands: s.commands.clone(),
+            tc_source,
             channels,
             Tc_filter: tc0,
             horizon,
@@ -153,16 +190,29 @@ impl References {
             Channel::Stitched(f) => f.eval(t),
             Channel::Varying(f) => f.eval(t),
             Channel::Online(p) => p.output(),
+            Channel::OnlineVarying(p) => p.output(),
             Channel::Raw => self.commands[k].eval(t),
         }
     }
 
     /// Advance the online filters by one tick (no-op for the others).
     pub fn tick(&mut self) {
+        let mut tc_far = None;
         for (c, ch) in self.commands.iter().zip(self.channels.iter_mut()) {
-            if let Channel::Online(p) = ch {
-                let t = p.next_sample_time();
-                p.tick(c.value(t));
+            match ch {
+                Channel::Online(p) => {
+                    let t = p.next_sample_time();
+                    p.tick(c.value(t));
+                }
+                Channel::OnlineVarying(p) => {
+                    let t = p.next_sample_time();
+                    // one Tc per tick serves every coordinate; a Tc that does not exist there (c_y ≤ 0)
+                    // keeps the previous one
+                    let tc = *tc_far
+                        .get_or_insert_with(|| self.tc_source.as_ref().map_or(f64::NAN, |f| f(t)));
+                    let _ = p.tick(c.value(t), tc);
+                }
+                _ => {}
             }
         }
     }

@@ -273,6 +273,8 @@ pub enum FilterKind {
     Stitched,
     /// The online preview filter a real robot runs, tick by tick.
     Online,
+    /// The online preview filter with Tc evaluated at each previewed sample's commanded configuration.
+    OnlineVarying,
     /// No filter: u = qc + α1 q̇c + α2 q̈c (Eq 28, Fig 7).
     None,
 }
@@ -808,7 +810,7 @@ impl Scenario {
                 ));
             }
         }
-        if f.kind == FilterKind::Online {
+        if matches!(f.kind, FilterKind::Online | FilterKind::OnlineVarying) {
             let rate = match (spec.servo.mode, spec.servo.rate) {
                 (ServoMode::Sampled, Some(r)) => r,
                 _ => return Err(err("controller.filter.kind", "the online filter advances once per control tick: it needs servo.mode = \"sampled\" with a rate".into())),
