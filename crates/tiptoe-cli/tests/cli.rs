@@ -136,10 +136,10 @@ fn bad_inputs_name_the_cause() {
 #[test]
 fn run_writes_the_results_whole() {
     let dir = temp_dir("run");
-    let out = dir.join("fig12");
+    let out = dir.join("fig05");
     let (code, stdout, err) = tiptoe(&[
         "run",
-        "scenarios/fig12-step-comparison.toml",
+        "scenarios/fig05-tracking.toml",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -149,8 +149,10 @@ fn run_writes_the_results_whole() {
         "trajectory.csv",
         "metrics.json",
         "scenario.resolved.toml",
-        "fig12.png",
-        "fig12.svg",
+        "robot.toml",
+        "fig05.png",
+        "fig05.svg",
+        "fig05-robot.png",
     ] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
