@@ -60,14 +60,18 @@ pub fn W_at(s: &Scenario, t: f64) -> Vec<f64> {
     w
 }
 
+/// Tc of the controller's model at the configuration commanded for time t, balanced (q1 chosen so).
+pub fn tc_along(model: &Model, ws: &mut Workspace, s: &Scenario, t: f64) -> Result<f64, Error> {
+    tc_at(model, ws, &W_at(s, t), &commanded_qa(s, t)?)
+}
+
 /// The commanded actuated-joint configuration q2..qn at time t (q_a = G y_c).
-pub fn commanded_qa(s: &Scenario, t: f64) -> Vec<f64> {
-    let W = W_at(s, t);
-    let motion = BalanceMotion::new(&s.robot, &W).expect("validated");
+pub fn commanded_qa(s: &Scenario, t: f64) -> Result<Vec<f64>, Error> {
+    let motion = BalanceMotion::new(&s.robot, &W_at(s, t))?;
     let y: Vec<f64> = s.commands.iter().map(|c| c.value(t)).collect();
     let mut qa = vec![0.0; y.len()];
     motion.qa_from_y(&y, &mut qa);
-    qa
+    Ok(qa)
 }
 
 impl References {
@@ -79,7 +83,7 @@ impl References {
         let t0 = s.spec.time.start;
         let tc0 = match f.Tc {
             Some(tc) => tc,
-            None => tc_at(model, &mut ws, &W_at(s, t0), &commanded_qa(s, t0))?,
+            None => tc_along(model, &mut ws, s, t0)?,
         } * f.Tc_scale;
         let horizon = f.horizon.unwrap_or(4.0 * tc0);
         let mut channels = Vec::new();
@@ -106,13 +110,7 @@ impl References {
                     let ws = RefCell::new(Workspace::new(model));
                     let scale = f.Tc_scale;
                     let tc = move |t: f64| {
-                        tc_at(
-                            &m,
-                            &mut ws.borrow_mut(),
-                            &W_at(&sc, t),
-                            &commanded_qa(&sc, t),
-                        )
-                        .map_or(f64::NAN, |x| x * scale)
+                        tc_along(&m, &mut ws.borrow_mut(), &sc, t).map_or(f64::NAN, |x| x * scale)
                     };
                     p.prefill(t0, |t| c.value(t), tc)?;
                     Channel::OnlineVarying(Box::new(p))
@@ -126,12 +124,7 @@ impl References {
                     let mut table = Vec::with_capacity(m);
                     for k in 0..m {
                         let t = ta + k as f64 * step;
-                        let tc = tc_at(
-                            model,
-                            &mut ws.borrow_mut(),
-                            &W_at(s, t),
-                            &commanded_qa(s, t),
-                        )?;
+                        let tc = tc_along(model, &mut ws.borrow_mut(), s, t)?;
                         table.push(tc * f.Tc_scale);
                     }
                     let tcf: TcFn = Box::new(move |t: f64| {
@@ -157,13 +150,7 @@ impl References {
             let ws = RefCell::new(Workspace::new(model));
             let scale = f.Tc_scale;
             Some(Box::new(move |t: f64| {
-                tc_at(
-                    &m,
-                    &mut ws.borrow_mut(),
-                    &W_at(&sc, t),
-                    &commanded_qa(&sc, t),
-                )
-                .map_or(f64::NAN, |x| x * scale)
+                tc_along(&m, &mut ws.borrow_mut(), &sc, t).map_or(f64::NAN, |x| x * scale)
             }))
         } else {
             None
@@ -243,8 +230,8 @@ fn ramp_switches(
         let is_ramp = matches!(seg, Segment::Ramp { .. } | Segment::RampTo { .. }) && d > 0.0;
         if is_ramp {
             let before = prev_end.max(a - 1.0).min(a);
-            let tc_a = tc_at(model, ws, &W_at(s, a + 1e-9), &commanded_qa(s, a))? * scale;
-            let tc_b = tc_at(model, ws, &W_at(s, a + d), &commanded_qa(s, a + d))? * scale;
+            let tc_a = tc_at(model, ws, &W_at(s, a + 1e-9), &commanded_qa(s, a)?)? * scale;
+            let tc_b = tc_at(model, ws, &W_at(s, a + d), &commanded_qa(s, a + d)?)? * scale;
             push_switch(&mut out, before, tc_a);
             push_switch(&mut out, a + 0.5 * d, tc_b);
         } else if out.last().is_some_and(|w| w.Tc != tc0) {

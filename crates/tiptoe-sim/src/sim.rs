@@ -357,7 +357,7 @@ pub fn run(s: &Scenario, mut progress: impl FnMut(f64)) -> Result<RunResult, tip
     match &spec.initial.q {
         Some(q) => x0[..n].copy_from_slice(q),
         None => {
-            let qa = crate::reference::commanded_qa(s, t0);
+            let qa = crate::reference::commanded_qa(s, t0)?;
             x0[1..n].copy_from_slice(&qa);
         }
     }
