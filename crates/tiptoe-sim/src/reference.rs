@@ -86,6 +86,29 @@ impl References {
             None => tc_along(model, &mut ws, s, t0)?,
         } * f.Tc_scale;
         let horizon = f.horizon.unwrap_or(4.0 * tc0);
+        // the Tc of the commanded path, once for every coordinate: evaluated at each previewed sample
+        // (online-varying), or tabulated every 2 ms over the run and its preview (varying)
+        let tc_source: Option<TcFn> = if f.kind == FilterKind::OnlineVarying {
+            let (sc, m) = (s.clone(), model.clone());
+            let ws = RefCell::new(Workspace::new(model));
+            let scale = f.Tc_scale;
+            Some(Box::new(move |t: f64| {
+                tc_along(&m, &mut ws.borrow_mut(), &sc, t).map_or(f64::NAN, |x| x * scale)
+            }))
+        } else {
+            None
+        };
+        let (ta, tb, step) = (t0, s.spec.time.end + horizon, 2e-3);
+        let tc_table: std::rc::Rc<Vec<f64>> = if f.kind == FilterKind::Varying {
+            let m = ((tb - ta) / step).ceil() as usize + 1;
+            let mut table = Vec::with_capacity(m);
+            for k in 0..m {
+                table.push(tc_along(model, &mut ws, s, ta + k as f64 * step)? * f.Tc_scale);
+            }
+            std::rc::Rc::new(table)
+        } else {
+            Default::default()
+        };
         let mut channels = Vec::new();
         for (k, c) in s.commands.iter().enumerate() {
             channels.push(match f.kind {
@@ -106,27 +129,13 @@ impl References {
                 }
                 FilterKind::OnlineVarying => {
                     let mut p = VaryingPreviewFilter::new(dt, horizon)?;
-                    let (sc, m) = (s.clone(), model.clone());
-                    let ws = RefCell::new(Workspace::new(model));
-                    let scale = f.Tc_scale;
-                    let tc = move |t: f64| {
-                        tc_along(&m, &mut ws.borrow_mut(), &sc, t).map_or(f64::NAN, |x| x * scale)
-                    };
+                    let tc = |t: f64| tc_source.as_ref().map_or(f64::NAN, |f| f(t));
                     p.prefill(t0, |t| c.value(t), tc)?;
                     Channel::OnlineVarying(Box::new(p))
                 }
                 FilterKind::Varying => {
-                    // Tc along the previewed configuration, tabulated every 2 ms and interpolated linearly
-                    let (ta, tb) = (t0, s.spec.time.end + horizon);
-                    let step = 2e-3;
-                    let m = ((tb - ta) / step).ceil() as usize + 1;
-                    let ws = RefCell::new(Workspace::new(model));
-                    let mut table = Vec::with_capacity(m);
-                    for k in 0..m {
-                        let t = ta + k as f64 * step;
-                        let tc = tc_along(model, &mut ws.borrow_mut(), s, t)?;
-                        table.push(tc * f.Tc_scale);
-                    }
+                    let table = tc_table.clone();
+                    let m = table.len();
                     let tcf: TcFn = Box::new(move |t: f64| {
                         let x = ((t - ta) / step).clamp(0.0, (m - 1) as f64);
                         let k = (x.floor() as usize).min(m - 2);
@@ -145,16 +154,6 @@ impl References {
                 }
             });
         }
-        let tc_source: Option<TcFn> = if f.kind == FilterKind::OnlineVarying {
-            let (sc, m) = (s.clone(), model.clone());
-            let ws = RefCell::new(Workspace::new(model));
-            let scale = f.Tc_scale;
-            Some(Box::new(move |t: f64| {
-                tc_along(&m, &mut ws.borrow_mut(), &sc, t).map_or(f64::NAN, |x| x * scale)
-            }))
-        } else {
-            None
-        };
         Ok(References {
             commands: s.commands.clone(),
             tc_source,
