@@ -10,7 +10,7 @@
 //! massless carriage, so that the (n+1)×(n+1) H of Eq 8 / Eq 41 comes straight out of the algorithms.
 
 use crate::error::{Error, Result};
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
@@ -444,18 +444,18 @@ impl Model {
             let parent = if i == 1 {
                 GROUND.to_string()
             } else {
-                format!("b{}", rng.gen_range(1..i))
+                format!("b{}", rng.random_range(1..i))
             };
             let joint = if i == 1 {
                 Joint::Revolute
             } else {
-                match rng.gen_range(0..10) {
+                match rng.random_range(0..10) {
                     0 => Joint::PrismaticX,
                     1 => Joint::PrismaticY,
                     _ => Joint::Revolute,
                 }
             };
-            let mut u = |a: f64, b: f64| rng.gen_range(a..b);
+            let mut u = |a: f64, b: f64| rng.random_range(a..b);
             bodies.push(BodySpec {
                 name: format!("b{i}"),
                 parent,

@@ -108,20 +108,20 @@ fn ill_posed_balance_is_an_error_not_nan() {
 /// and y3 held changes ċx by Gv per unit change of ẏ2 (Eq 22 solved directly).
 #[test]
 fn eq45_and_the_velocity_gain_hold_on_random_trees() {
-    use rand::{Rng, SeedableRng};
+    use rand::{RngExt, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let mut checked = 0;
     for seed in 0..200u64 {
         let n = 2 + (seed % 7) as usize;
         let m = Model::random_tree(n, seed).unwrap();
-        let q: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
-        let qd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+        let q: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let qd: Vec<f64> = (0..n).map(|_| rng.random_range(-2.0..2.0)).collect();
         let W: Vec<f64> = (0..n - 1)
             .map(|k| {
                 if k == 0 {
-                    rng.gen_range(0.5..1.5)
+                    rng.random_range(0.5..1.5)
                 } else {
-                    rng.gen_range(-1.0..1.0)
+                    rng.random_range(-1.0..1.0)
                 }
             })
             .collect();

@@ -4,7 +4,7 @@
 #![allow(non_snake_case)]
 
 use proptest::prelude::*;
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::alloc::{GlobalAlloc, Layout, System};
 use tiptoe_core::{
@@ -47,14 +47,14 @@ struct Case {
 fn case(model: &Model, seed: u64) -> Case {
     let n = model.dof();
     let mut r = ChaCha8Rng::seed_from_u64(seed ^ 0xba1a);
-    let q = (0..n).map(|_| r.gen_range(-1.5..1.5)).collect();
-    let qd = (0..n).map(|_| r.gen_range(-2.0..2.0)).collect();
+    let q = (0..n).map(|_| r.random_range(-1.5..1.5)).collect();
+    let qd = (0..n).map(|_| r.random_range(-2.0..2.0)).collect();
     let mut W: Vec<f64> = (0..n - 1)
         .map(|_| {
-            if r.gen_range(0..3) == 0 {
+            if r.random_range(0..3) == 0 {
                 0.0
             } else {
-                r.gen_range(-2.0..2.0)
+                r.random_range(-2.0..2.0)
             }
         })
         .collect();
@@ -62,12 +62,14 @@ fn case(model: &Model, seed: u64) -> Case {
         W[n - 2] = 1.0;
     }
     let motion = BalanceMotion::new(model, &W).unwrap();
-    let y3dd = (0..motion.n3()).map(|_| r.gen_range(-20.0..20.0)).collect();
+    let y3dd = (0..motion.n3())
+        .map(|_| r.random_range(-20.0..20.0))
+        .collect();
     Case {
         q,
         qd,
         motion,
-        Lddd: r.gen_range(-50.0..50.0),
+        Lddd: r.random_range(-50.0..50.0),
         y3dd,
     }
 }

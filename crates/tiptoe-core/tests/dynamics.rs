@@ -3,7 +3,7 @@
 #![allow(non_snake_case)]
 
 use proptest::prelude::*;
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tiptoe_core::{
     crba, forward_dynamics, h_and_c, position_kinematics, rnea, summary, velocity_kinematics,
@@ -12,7 +12,7 @@ use tiptoe_core::{
 
 fn random_state(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let mut r = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
-    let mut v = |s: f64| (0..n).map(|_| r.gen_range(-s..s)).collect::<Vec<f64>>();
+    let mut v = |s: f64| (0..n).map(|_| r.random_range(-s..s)).collect::<Vec<f64>>();
     (v(1.5), v(2.0), v(3.0))
 }
 
@@ -146,21 +146,21 @@ fn double_pendulum_matches_closed_form_on_random_states() {
     let mut r = ChaCha8Rng::seed_from_u64(42);
     for trial in 0..200 {
         let p = [
-            r.gen_range(0.1..2.0),
-            r.gen_range(0.0..0.5),
-            r.gen_range(0.0..0.1),
-            r.gen_range(0.1..1.0),
-            r.gen_range(0.1..2.0),
-            r.gen_range(0.0..0.7),
-            r.gen_range(0.0..0.1),
+            r.random_range(0.1..2.0),
+            r.random_range(0.0..0.5),
+            r.random_range(0.0..0.1),
+            r.random_range(0.1..1.0),
+            r.random_range(0.1..2.0),
+            r.random_range(0.0..0.7),
+            r.random_range(0.0..0.1),
         ];
         let text = format!(
             "[[body]]\nname='a'\nparent='ground'\njoint='revolute'\nmass={}\ncom=[0.0,{}]\ninertia={}\n[[body]]\nname='b'\nparent='a'\njoint='revolute'\nat=[0.0,{}]\nmass={}\ncom=[0.0,{}]\ninertia={}\n",
             p[0], p[1], p[2], p[3], p[4], p[5], p[6]
         );
         let model = Model::from_toml_str(&text, "<test>").unwrap();
-        let q = [r.gen_range(-3.0..3.0), r.gen_range(-3.0..3.0)];
-        let qd = [r.gen_range(-5.0..5.0), r.gen_range(-5.0..5.0)];
+        let q = [r.random_range(-3.0..3.0), r.random_range(-3.0..3.0)];
+        let qd = [r.random_range(-5.0..5.0), r.random_range(-5.0..5.0)];
         let mut ws = Workspace::new(&model);
         h_and_c(&model, &mut ws, &q, &qd);
         let (h, c) = closed_form(p, model.gravity, q, qd);

@@ -295,7 +295,11 @@ pub struct ServoLog<'a> {
 
 /// A standard normal variate (Box-Muller), from ChaCha8 so runs are reproducible.
 fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = 1.0 - rng.gen::<f64>();
-    let u2: f64 = rng.gen::<f64>();
+    // A uniform draw in [0, 1): the 53 high bits of one 64-bit word of the stream, times 2^-53 (rand's
+    // own f64 conversion, written out so that the realisation depends on the ChaCha8 stream alone;
+    // pinned in tests/noise_realisation.rs).
+    let mut uniform = || (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+    let u1: f64 = 1.0 - uniform();
+    let u2: f64 = uniform();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }

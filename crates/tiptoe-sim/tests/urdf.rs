@@ -1,7 +1,7 @@
 //! `tiptoe import`: the bundled URDFs give the models of the TOML files (same H, C and balance model),
 //! and every class of URDF that is not planar or not supported is refused with a message naming it.
 
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tiptoe_core::{h_and_c, Balance, BalanceMotion, Joint, Model, Workspace};
 use tiptoe_sim::urdf::{import_file, import_str, Plane, UrdfError};
@@ -20,8 +20,8 @@ fn assert_same_dynamics(a: &Model, b: &Model, what: &str) {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut balanced = 0;
     for _ in 0..50 {
-        let q: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
-        let qd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+        let q: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let qd: Vec<f64> = (0..n).map(|_| rng.random_range(-2.0..2.0)).collect();
         h_and_c(a, &mut wa, &q, &qd);
         h_and_c(b, &mut wb, &q, &qd);
         let scale = 1.0 + wa.H.abs().max() + wa.C.abs().max();

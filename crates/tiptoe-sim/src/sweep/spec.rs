@@ -41,7 +41,7 @@
 //! The command line's `--vary`, `--set`, `--samples`, `--seeds` and `--seed` add to (or replace) the
 //! file's.
 
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -111,7 +111,7 @@ impl Values {
 
     /// One draw (random kinds only; a list gives its first value).
     fn draw(&self, rng: &mut ChaCha8Rng) -> toml::Value {
-        let u = |rng: &mut ChaCha8Rng| rng.gen::<f64>();
+        let u = |rng: &mut ChaCha8Rng| rng.random::<f64>();
         let x = match *self {
             Values::List { ref values } => return values[0].clone(),
             Values::Uniform { lo, hi } => lo + (hi - lo) * u(rng),
