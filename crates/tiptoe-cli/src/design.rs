@@ -10,7 +10,7 @@ use serde_json::json;
 use std::path::Path;
 use tiptoe_core::design::{MotionGains, PoleSet, ZeroSet};
 use tiptoe_core::design_report::{tf_string, DesignReport, DesignRequest, SIGN_CONVENTION};
-use tiptoe_core::fmt::{complex, g};
+use tiptoe_core::fmt::{complex, g, list};
 use tiptoe_core::Workspace;
 
 pub struct DesignArgs<'a> {
@@ -72,7 +72,7 @@ pub fn run(path: &Path, s: &StateArgs, d: &DesignArgs, as_json: bool) -> Result<
     let gn = design.gains;
 
     let y = &u.y2;
-    println!("{} at q = {}", rep.model, tiptoe_core::fmt::list(q));
+    println!("{} at q = {}", rep.model, list(q));
     println!(
         "plant: Y1 = {} {}, Y2 = {} {}, Tc = {} s, Gv = {} {}",
         g(b.Y1),
@@ -88,10 +88,7 @@ pub fn run(path: &Path, s: &StateArgs, d: &DesignArgs, as_json: bool) -> Result<
         design.pole_spec,
         fmt_c(&design.poles_requested)
     );
-    println!(
-        "  a = [a0, a1, a2, a3] = {}   (Eq 31-32)",
-        tiptoe_core::fmt::list(&design.a)
-    );
+    println!("  a = [a0, a1, a2, a3] = {}   (Eq 31-32)", list(&design.a));
     println!(
         "gains (Eq 33): kdd = {} 1/s, kd = {} 1/s², kL = {} 1/s³, kq = {} {}",
         g(gn.kdd),
@@ -220,17 +217,17 @@ pub fn run_lqr(path: &Path, s: &StateArgs, w: &LqrArgs, as_json: bool) -> Result
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
-    println!("{} at the balanced q = {:?} (c_x = 0)", model.name, q);
+    // six significant digits, `%g` style, as the rest of `design` (--json has every digit)
+    println!("{} at the balanced q = {} (c_x = 0)", model.name, list(&q));
     println!(
-        "LQR: Q = diag({:?}), R = diag({:?}); u = tau - tau_eq = -K (x - x_eq), x = ({})",
-        settings.q_weights,
-        settings.r_weights,
+        "LQR: Q = diag({}), R = diag({}); u = tau - tau_eq = -K (x - x_eq), x = ({})",
+        list(&settings.q_weights),
+        list(&settings.r_weights),
         state.join(", ")
     );
-    println!("holding torque tau_eq = {tau_eq:?} N m");
+    println!("holding torque tau_eq = {} N m", list(&tau_eq));
     for (i, row) in K.iter().enumerate() {
-        let parts: Vec<String> = row.iter().map(|k| format!("{k:.6}")).collect();
-        println!("K (tau{}) = [{}]", i + 2, parts.join(", "));
+        println!("K (tau{}) = {}", i + 2, list(row));
     }
     println!(
         "closed-loop poles (eigenvalues of A - B K): {}",

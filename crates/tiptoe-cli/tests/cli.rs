@@ -303,6 +303,91 @@ fn design_lqr_gives_spongs_acrobot_gains_within_two_and_a_half_percent() {
     assert!(err.contains("--poles"), "{err}");
 }
 
+/// `design --lqr` prints numbers as the rest of `design` does (`%g`-like, six significant digits, no
+/// `-0`): each printed q, tau_eq and gain is the JSON's value to six digits, and a real value of 1e-9
+/// scale keeps its digits instead of showing as `-0.000000` (the fixed `{:.6}` of before).
+#[test]
+fn design_lqr_prints_six_significant_digits_and_no_minus_zero() {
+    // the numbers between the brackets of the line that starts with `prefix`
+    fn bracketed(text: &str, prefix: &str) -> Vec<String> {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(prefix))
+            .unwrap_or_else(|| panic!("no line {prefix:?} in\n{text}"));
+        let inner = &line[line.find('[').unwrap() + 1..line.find(']').unwrap()];
+        inner.split(", ").map(String::from).collect()
+    }
+    let nums = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    for q in ["--q=0,0", "--q=0,1e-9", "--q=0,-0.0", "--q=0,0.5"] {
+        let args = ["design", "models/spong-acrobot.toml", "--lqr", q];
+        let (code, text, err) = tiptoe(&args);
+        assert_eq!(code, 0, "{err}");
+        let (code, json, err) = tiptoe(&[&args[..], &["--json"]].concat());
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        let pairs = [
+            (
+                bracketed(&text, "Spong's acrobot at the balanced q"),
+                nums(&v["q"]),
+            ),
+            (
+                bracketed(&text, "holding torque tau_eq"),
+                nums(&v["tau_eq"]),
+            ),
+            (bracketed(&text, "K (tau2)"), nums(&v["K"][0])),
+        ];
+        for (printed, exact) in pairs {
+            assert_eq!(
+                printed.len(),
+                exact.len(),
+                "{q}: {printed:?} against {exact:?}"
+            );
+            for (p, x) in printed.iter().zip(exact) {
+                let digits = p
+                    .split('e')
+                    .next()
+                    .unwrap()
+                    .chars()
+                    .filter(char::is_ascii_digit)
+                    .collect::<String>();
+                let significant = digits.trim_start_matches('0').len();
+                assert!(
+                    significant <= 6,
+                    "{q}: {p} has more than six significant digits"
+                );
+                let back: f64 = p
+                    .parse()
+                    .unwrap_or_else(|_| panic!("{q}: {p} is not a number"));
+                // six significant digits: within half a unit of the sixth
+                assert!(
+                    (back - x).abs() <= 5e-6 * x.abs(),
+                    "{q}: printed {p}, exact {x:e}"
+                );
+                assert!(
+                    !(back == 0.0 && p.starts_with('-')),
+                    "{q}: {p} is a negative zero"
+                );
+            }
+        }
+        assert!(
+            !text.contains(".000000"),
+            "{q}: fixed-point padding in\n{text}"
+        );
+    }
+    // the 1e-9 tilt: q1 and the holding torque are tiny but real, and shown with their digits
+    let (_, text, _) = tiptoe(&["design", "models/spong-acrobot.toml", "--lqr", "--q=0,1e-9"]);
+    let tau: f64 = bracketed(&text, "holding torque tau_eq")[0]
+        .parse()
+        .unwrap();
+    assert!(tau < 0.0 && tau.abs() < 1e-7, "tau_eq {tau}");
+}
+
 #[test]
 fn import_writes_a_model_that_inspects_like_the_toml() {
     let dir = temp_dir("import");
