@@ -2,9 +2,7 @@
 
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
-use tiptoe_sim::overrides::Override;
-use tiptoe_sim::sweep::spec::{is_sweep_file, read_sweep_file};
-use tiptoe_sim::sweep::{self, Param, RunSettings, Shard, Sweep, SweepDef, SweepTable};
+use tiptoe_sim::sweep::{self, RunSettings, Shard, Sweep, SweepDef, SweepOptions, SweepTable};
 
 /// The command line of `tiptoe sweep`.
 #[derive(clap::Args, Debug)]
@@ -67,37 +65,18 @@ pub enum SweepCommand {
 
 /// Build the definition from the command line (and the sweep file, if one is given).
 pub fn definition(a: &SweepArgs, file: &Path) -> Result<SweepDef> {
-    let mut table = if is_sweep_file(file) {
-        read_sweep_file(file)?
-    } else {
-        SweepTable {
-            scenario: file.to_path_buf(),
-            ..Default::default()
-        }
+    let options = SweepOptions {
+        variant: a.variant.clone(),
+        samples: a.samples,
+        seeds: a.seeds,
+        seed: a.seed,
+        vary: a.vary.clone(),
+        set: a.set.clone(),
     };
-    if a.variant.is_some() {
-        table.variant = a.variant.clone();
-    }
-    if a.samples.is_some() {
-        table.samples = a.samples;
-    }
-    if a.seeds.is_some() {
-        table.seeds = a.seeds;
-    }
-    if a.seed.is_some() {
-        table.seed = a.seed;
-    }
-    let vary = a
-        .vary
-        .iter()
-        .map(|v| Param::parse(v))
-        .collect::<Result<Vec<_>, _>>()?;
-    let set = a
-        .set
-        .iter()
-        .map(|s| Override::parse(s).map_err(|e| anyhow::anyhow!("--set {e}")))
-        .collect::<Result<Vec<_>>>()?;
-    Ok(SweepDef::new(table, &vary, &set)?)
+    Ok(SweepDef::with_options(
+        SweepTable::for_file(file)?,
+        &options,
+    )?)
 }
 
 pub fn run(a: SweepArgs) -> Result<()> {

@@ -28,6 +28,10 @@ use tiptoe_core::{
 use tiptoe_core::{FilterKind, FilterSettings, Plan, PlanSpec, Sensed};
 use tiptoe_sim::runner::{metrics_json, run_set};
 use tiptoe_sim::scenario::ScenarioSource;
+use tiptoe_sim::sweep::table::{typed_columns, Column};
+use tiptoe_sim::sweep::{
+    self as sweeps, Meta, RunSettings, Shard, Sweep, SweepDef, SweepOptions, SweepTable,
+};
 
 create_exception!(
     _tiptoe,
@@ -356,6 +360,104 @@ fn simulate<'py>(
     Ok(out)
 }
 
+/// Run a sweep (`tiptoe sweep`): the scenario many times over varied keys. The definition is the
+/// sweep or scenario file `file`, or the `[sweep]` table `table` given as JSON (its `scenario`
+/// resolved by the caller); `variant`, `samples`, `seeds`, `seed`, `vary` and `set` add to it as the
+/// CLI's options do. With `out` the runs go through that sweep directory as the CLI's do (a rerun
+/// skips what is on disk; the table, summary and plots are written there); without, they run in
+/// memory. Returns the table as columns (name, kind, values), the summary and the metric columns.
+#[pyfunction]
+#[pyo3(signature = (file = None, table = None, vary = vec![], set = vec![], variant = None, samples = None, seeds = None, seed = None, threads = 0, out = None))]
+#[allow(clippy::too_many_arguments)]
+fn sweep<'py>(
+    py: Python<'py>,
+    file: Option<PathBuf>,
+    table: Option<&str>,
+    vary: Vec<String>,
+    set: Vec<String>,
+    variant: Option<String>,
+    samples: Option<usize>,
+    seeds: Option<usize>,
+    seed: Option<u64>,
+    threads: usize,
+    out: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let table = match (table, &file) {
+        (Some(json), _) => serde_json::from_str::<SweepTable>(json)
+            .map_err(|e| err(format!("the sweep's table: {e}")))?,
+        (None, Some(f)) => SweepTable::for_file(f).map_err(err)?,
+        (None, None) => return Err(err("give a sweep or scenario file, or a sweep table")),
+    };
+    let options = SweepOptions {
+        variant,
+        samples,
+        seeds,
+        seed,
+        vary,
+        set,
+    };
+    let def = SweepDef::with_options(table, &options).map_err(err)?;
+    // the runs without the interpreter's lock: Python threads go on meanwhile
+    let (sw, rows) = py
+        .detach(|| -> Result<_, sweeps::SweepError> {
+            let sw = Sweep::prepare(def)?;
+            let rows = match &out {
+                None => sweeps::run_in_memory(&sw, threads)?,
+                Some(dir) => {
+                    let settings = RunSettings {
+                        dir: dir.clone(),
+                        shard: Shard::ALL,
+                        threads,
+                        progress: false,
+                        finish: true,
+                    };
+                    sweeps::run(&sw, &settings)?;
+                    sweeps::SweepDir::open(dir, &sw)?.rows()?
+                }
+            };
+            Ok((sw, rows))
+        })
+        .map_err(err)?;
+    let meta = Meta::of(&sw);
+    let names = PyList::empty(py);
+    let columns = PyDict::new(py);
+    for (name, col) in typed_columns(&meta, &rows) {
+        let values = match col {
+            Column::Int(v) => PyArray1::from_vec(py, v).into_any(),
+            Column::Float(v) => {
+                PyArray1::from_vec(py, v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+                    .into_any()
+            }
+            Column::Bool(v) => PyArray1::from_vec(py, v).into_any(),
+            // text stays a list of str (None where missing): numpy's object or str arrays are the
+            // caller's choice
+            Column::Text(v) => v.into_bound_py_any(py)?,
+        };
+        names.append(&name)?;
+        columns.set_item(name, values)?;
+    }
+    let d = PyDict::new(py);
+    d.set_item("scenario", &meta.scenario)?;
+    d.set_item("hash", &meta.hash)?;
+    d.set_item("runs", rows.len())?;
+    d.set_item("names", names)?;
+    d.set_item("columns", columns)?;
+    let summary = sweeps::summary::summarize(&meta, &rows);
+    d.set_item(
+        "summary",
+        to_py(py, &serde_json::to_value(&summary).map_err(err)?)?,
+    )?;
+    d.set_item(
+        "metrics",
+        to_py(py, &serde_json::to_value(&meta.metrics).map_err(err)?)?,
+    )?;
+    d.set_item(
+        "definition",
+        to_py(py, &serde_json::to_value(&meta.definition).map_err(err)?)?,
+    )?;
+    Ok(d)
+}
+
 /// The paper's controller (§4.1, §6) with its own copy of the robot model, for a robot loop written
 /// in Python: `tick` takes the sensed state and the filtered command and returns τ2..τn.
 #[pyclass(name = "Controller", module = "tiptoe", unsendable)]
@@ -494,6 +596,7 @@ fn _tiptoe(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyController>()?;
     m.add_function(wrap_pyfunction!(design, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

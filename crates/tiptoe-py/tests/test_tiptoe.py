@@ -87,6 +87,101 @@ def test_simulate_from_a_dict_and_as_a_record_array(root):
 
 
 # ---------------------------------------------------------------------------------------------
+# Sweeps: each row is the single run of its settings
+# ---------------------------------------------------------------------------------------------
+
+FIG10 = "scenarios/fig10-fig11-servo-noise-saturation.toml"
+
+
+def fig10_single(root, rate, seed, end):
+    """Fig 10's first variant ("q2 fast") as a dict, with one servo rate and noise seed."""
+    with open(root / FIG10, "rb") as f:
+        spec = tomllib.load(f)
+    for k in ("variant", "paper", "plot", "inferred"):
+        spec.pop(k, None)
+    spec["time"]["end"] = end
+    spec["servo"]["rate"] = rate
+    spec["sensors"]["seed"] = seed
+    return spec
+
+
+def test_sweep_rows_are_the_single_runs_of_their_settings(root):
+    # Fig 10 through the fast ramp: two servo rates × two noise seeds, on two threads
+    end = 1.5
+    sw = tiptoe.sweep(FIG10, vary={"servo.rate": [100, 250]}, seeds=2, set=[f"time.end={end}"], threads=2)
+    runs = sw.runs
+    assert list(runs["run"]) == [0, 1, 2, 3]
+    assert list(runs["servo.rate"]) == [100, 100, 250, 250]
+    assert list(runs["sensors.seed"]) == [2017, 2018, 2017, 2018]
+    assert sw.stayed_up["runs"] == 4
+    names = [m["name"] for m in sw.metrics]
+    for k in ("peak_abs_tau2", "peak_abs_q1", "rms_error_y2"):
+        assert k in names and k in runs.columns
+    for _, row in runs.iterrows():
+        one = tiptoe.simulate(
+            fig10_single(root, int(row["servo.rate"]), int(row["sensors.seed"]), end),
+            base_dir=root / "scenarios",
+        )
+        tr = one.trajectory
+        assert row["outcome"] == one.outcome["outcome"]
+        assert row["stayed_up"] == (one.outcome["outcome"] == "completed")
+        # the same code on the same trajectory: a largest |x| is exact; a mean of squares is summed
+        # in another order by numpy (a few units in the last place)
+        assert row["peak_abs_tau2"] == np.abs(tr["tau2"]).max()
+        assert row["peak_abs_q1"] == np.abs(tr["q1"]).max()
+        err = tr["y2"] - tr["y2c"]
+        assert row["rms_error_y2"] == pytest.approx(np.sqrt(np.mean(err**2)), rel=1e-12)
+    # and the settings matter: each seed and each rate gives other numbers
+    tau = runs["peak_abs_tau2"].to_numpy()
+    assert len(set(tau)) == 4, tau
+    assert sw.summary["stayed_up"]["stayed_up"] == int(runs["stayed_up"].sum())
+
+
+def test_sweep_from_a_dict_into_a_directory_is_the_clis_table(root, tmp_path):
+    spec = {
+        "scenario": FIG10,
+        "vary": ["servo.delay=0:0.01:3"],
+        "set": ["time.end=1.5"],
+    }
+    out = tmp_path / "sweep"
+    sw = tiptoe.sweep(spec, base_dir=root, out=out, threads=1)
+    mem = tiptoe.sweep(FIG10, vary=["servo.delay=0:0.01:3"], set={"time.end": 1.5}, as_frame=False)
+    assert isinstance(mem.runs, np.recarray)
+    assert sw.hash == mem.hash
+    import pandas as pd
+
+    csv = pd.read_csv(out / "runs.csv")
+    assert list(sw.runs.columns) == list(csv.columns)
+    def cells(v):  # pandas reads an empty text field as NaN; ours is None
+        return [None if isinstance(x, float) and np.isnan(x) else x for x in v]
+
+    for c in csv.columns:
+        if sw.runs[c].dtype.kind == "f":
+            # runs.csv writes the shortest form that reads back to the same f64
+            np.testing.assert_array_equal(sw.runs[c].to_numpy(), csv[c].to_numpy())
+            np.testing.assert_array_equal(mem.runs[c], csv[c].to_numpy())
+        else:
+            assert cells(sw.runs[c]) == cells(csv[c]) == cells(mem.runs[c]), c
+    assert list(sw.runs["servo.delay"]) == [0.0, 0.005, 0.01]
+
+
+def test_sweep_bad_input_raises_with_the_clis_message(cli):
+    with pytest.raises(tiptoe.TiptoeError) as e:
+        tiptoe.sweep(FIG10, vary=["servo.rate=-5"])
+    p = cli("sweep", FIG10, "--vary=servo.rate=-5", "--out", "/nonexistent/never", check=False)
+    assert p.returncode != 0 and str(e.value) in p.stderr, (str(e.value), p.stderr)
+    assert "servo.rate" in str(e.value)
+    with pytest.raises(tiptoe.TiptoeError, match="samples"):
+        tiptoe.sweep(FIG10, samples=3)  # 3 samples of nothing random
+    with pytest.raises(tiptoe.TiptoeError, match="--seeds sets sensors.seed already"):
+        tiptoe.sweep(FIG10, vary=["sensors.seed=1,2"], seeds=2)
+    with pytest.raises(tiptoe.TiptoeError, match="unknown field `vray`"):
+        tiptoe.sweep({"scenario": FIG10, "vray": []})
+    with pytest.raises(tiptoe.TiptoeError, match="no-such-scenario"):
+        tiptoe.sweep("no-such-scenario.toml")
+
+
+# ---------------------------------------------------------------------------------------------
 # python-control from the exported matrices and transfer functions
 # ---------------------------------------------------------------------------------------------
 

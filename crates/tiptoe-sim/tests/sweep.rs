@@ -113,6 +113,31 @@ fn same_rows_with_one_and_two_threads_and_across_shards() {
     assert_eq!(names, header);
 }
 
+/// The in-memory run (the Python package's) gives the table the directory run writes, with one thread
+/// or two, and the same typed columns as `runs.parquet`.
+#[test]
+fn in_memory_rows_are_the_rows_on_disk() {
+    let t = TempDir::new("memory");
+    let s = Sweep::prepare(def(&["servo.rate=100,250"], Some(2))).unwrap();
+    sweep::run(&s, &settings(&t.0, Shard::ALL, 2)).unwrap();
+    let meta = sweep::Meta::of(&s);
+    let two = sweep::run_in_memory(&s, 2).unwrap();
+    assert_eq!(two.iter().map(|r| r.run).collect::<Vec<_>>(), [0, 1, 2, 3]);
+    assert_eq!(sweep::table::csv(&meta, &two), csv(&t.0));
+    assert_eq!(sweep::run_in_memory(&s, 1).unwrap(), two);
+    let cols = sweep::table::typed_columns(&meta, &two);
+    let names: Vec<&str> = cols.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, sweep::table::columns(&meta));
+    let col = |name: &str| &cols.iter().find(|(n, _)| n == name).unwrap().1;
+    use sweep::table::Column;
+    assert_eq!(col("servo.rate"), &Column::Int(vec![100, 100, 250, 250]));
+    assert_eq!(
+        col("sensors.seed"),
+        &Column::Int(vec![2017, 2018, 2017, 2018])
+    );
+    assert!(matches!(col("stayed_up"), Column::Bool(v) if v.len() == 4));
+}
+
 #[test]
 fn a_rerun_skips_what_is_on_disk() {
     let t = TempDir::new("rerun");

@@ -29,16 +29,19 @@ import numpy as np
 from ._tiptoe import Controller, Model, TiptoeError, __version__
 from ._tiptoe import design as _design
 from ._tiptoe import simulate as _simulate
+from ._tiptoe import sweep as _sweep
 
 __all__ = [
     "Controller",
     "Model",
     "Simulation",
+    "SweepResult",
     "TiptoeError",
     "design",
     "inspect",
     "load_model",
     "simulate",
+    "sweep",
     "__version__",
 ]
 
@@ -174,6 +177,122 @@ def simulate(
     else:
         raw = _simulate(os.fspath(scenario), None, variant)
     return Simulation(raw, as_frame)
+
+
+class SweepResult:
+    """A sweep's runs (``tiptoe sweep``): ``runs``, the table of ``runs.csv`` with one row per run (a
+    pandas DataFrame when pandas is installed, else a numpy record array): ``run``, ``point``,
+    ``sample``, ``seed_index``, one column per varied key (and ``sensors.seed`` with ``seeds``),
+    ``outcome`` (``completed``, ``fell``, ``controller-failed``, ``diverged``, ``setup-error``,
+    ``panicked``), ``stayed_up``, ``end_time`` (s, NaN if it completed), ``reason``, then the metrics
+    (NaN where not measured); ``metrics`` (name, description, unit of each metric column);
+    ``summary`` (``summary.json``'s object: the stayed-up fraction with its 95% Wilson interval,
+    metric quantiles, per grid point); ``definition`` and ``hash`` (the sweep's, as in
+    ``sweep.json``)."""
+
+    def __init__(self, raw: dict, as_frame: Optional[bool]):
+        self.scenario: str = raw["scenario"]
+        self.hash: str = raw["hash"]
+        self.summary: dict = raw["summary"]
+        self.metrics: list = raw["metrics"]
+        self.definition: dict = raw["definition"]
+        names, cols = raw["names"], raw["columns"]
+        self.runs = _columns_table(names, [cols[n] for n in names], as_frame)
+
+    @property
+    def stayed_up(self) -> dict:
+        """Runs that stayed up: ``stayed_up``, ``runs``, ``fraction`` and ``ci95`` (Wilson)."""
+        return self.summary["stayed_up"]
+
+    def __repr__(self) -> str:
+        su = self.stayed_up
+        return (
+            f"SweepResult({self.scenario!r}, {su['runs']} runs, stayed up {su['stayed_up']}, "
+            f"hash {self.hash})"
+        )
+
+
+def _columns_table(names: list, values: list, as_frame: Optional[bool]):
+    if as_frame is None or as_frame:
+        try:
+            import pandas as pd  # noqa: PLC0415 - optional dependency
+
+            return pd.DataFrame({n: v for n, v in zip(names, values)}, columns=names)
+        except ImportError:
+            if as_frame:
+                raise
+    arrays = [np.asarray(v) if isinstance(v, np.ndarray) else np.array(v, dtype=object) for v in values]
+    return np.rec.fromarrays(arrays, names=names)
+
+
+def _vary_list(vary) -> list:
+    """``vary`` as ``KEY=SPEC`` strings: a list of them, or a dict of key -> spec text or values."""
+    if isinstance(vary, str):
+        return [vary]
+    if isinstance(vary, Mapping):
+        out = []
+        for k, v in vary.items():
+            if isinstance(v, str):
+                out.append(f"{k}={v}")
+            elif isinstance(v, (list, tuple, np.ndarray)):
+                out.append(f"{k}=" + ",".join(_toml_value(x) for x in v))
+            else:
+                out.append(f"{k}={_toml_value(v)}")
+        return out
+    return [str(v) for v in vary]
+
+
+def sweep(
+    spec: Union[PathLike, Mapping[str, Any]],
+    *,
+    vary: Union[Sequence[str], Mapping[str, Any]] = (),
+    set: Union[Sequence[str], Mapping[str, Any]] = (),  # noqa: A002 - the CLI's --set
+    variant: Optional[str] = None,
+    samples: Optional[int] = None,
+    seeds: Optional[int] = None,
+    seed: Optional[int] = None,
+    threads: Optional[int] = None,
+    out: Optional[PathLike] = None,
+    base_dir: Optional[PathLike] = None,
+    as_frame: Optional[bool] = None,
+) -> SweepResult:
+    """Run a scenario many times over varied keys, as ``tiptoe sweep``, on ``threads`` threads
+    (default all cores), and return its :class:`SweepResult`.
+
+    ``spec`` is a sweep file (with a ``[sweep]`` table), a scenario file, or a dict with the
+    ``[sweep]`` table's keys (``scenario``, relative to ``base_dir``, default the working directory;
+    ``vary``, ``set``, ``variant``, ``samples``, ``seeds``, ``seed``, ``metric``, ``title``).
+    ``vary`` adds ``KEY=SPEC`` parameters (a grid ``"a:b:n"``, a list ``"a,b,c"``,
+    ``"uniform(a,b)"``, ``"normal(m,s)"``, ``"loguniform(a,b)"``), also as a dict
+    ``{"servo.rate": [100, 200]}``; ``set`` adds fixed ``KEY=VALUE`` overrides (or a dict);
+    ``variant``, ``samples``, ``seeds`` and ``seed`` replace the file's, as the CLI's options do.
+    With ``out`` the runs go through that sweep directory as the CLI's do (a rerun skips the runs
+    on disk; ``runs.csv``, ``runs.parquet``, ``summary.json`` and the plots are written there);
+    without it they run in memory. The rows do not depend on the thread count.
+    """
+    if isinstance(set, Mapping):
+        fixed = [f"{k}={_toml_value(v)}" for k, v in set.items()]
+    else:
+        fixed = [set] if isinstance(set, str) else [str(x) for x in set]
+    kwargs = dict(
+        vary=_vary_list(vary),
+        set=fixed,
+        variant=variant,
+        samples=samples,
+        seeds=seeds,
+        seed=seed,
+        threads=0 if threads is None else int(threads),
+        out=None if out is None else os.fspath(out),
+    )
+    if isinstance(spec, Mapping):
+        table = dict(spec.get("sweep", spec)) if isinstance(spec.get("sweep"), Mapping) else dict(spec)
+        if "scenario" in table:
+            base = os.fspath(base_dir) if base_dir is not None else os.getcwd()
+            table["scenario"] = os.path.join(base, os.fspath(table["scenario"]))
+        raw = _sweep(None, json.dumps(table), **kwargs)
+    else:
+        raw = _sweep(os.fspath(spec), None, **kwargs)
+    return SweepResult(raw, as_frame)
 
 
 def _vec(v):

@@ -92,3 +92,18 @@ def design(
 def simulate(
     path: Union[str, PathLike[str]], text: Optional[str] = None, variant: Optional[str] = None
 ) -> dict[str, Any]: ...
+def sweep(
+    file: Optional[Union[str, PathLike[str]]] = None,
+    table: Optional[str] = None,
+    vary: Sequence[str] = (),
+    set: Sequence[str] = (),
+    variant: Optional[str] = None,
+    samples: Optional[int] = None,
+    seeds: Optional[int] = None,
+    seed: Optional[int] = None,
+    threads: int = 0,
+    out: Optional[Union[str, PathLike[str]]] = None,
+) -> dict[str, Any]:
+    """A sweep from a sweep or scenario file, or a ``[sweep]`` table as JSON: ``names`` and
+    ``columns`` (the table; numbers as numpy arrays, text as lists), ``summary``, ``metrics``,
+    ``definition``, ``hash``, ``runs``, ``scenario``."""

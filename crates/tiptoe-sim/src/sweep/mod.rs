@@ -29,8 +29,8 @@ use crate::metrics::{evaluate, Metric, RunInfo};
 use crate::scenario::{PaperClaim, ScenarioError, ScenarioSource};
 use crate::sim::{Outcome, RunResult};
 use crate::trajectory::Trajectory;
-pub use spec::{Param, RunPoint, Shard, SweepDef, SweepTable, Values};
-pub use store::{merge, SweepDir};
+pub use spec::{Param, RunPoint, Shard, SweepDef, SweepOptions, SweepTable, Values};
+pub use store::{merge, Meta, SweepDir};
 
 /// An error of a sweep: bad input, or a directory that cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -570,6 +570,30 @@ pub fn run_with(
         threads,
         written,
     })
+}
+
+/// Every run of the sweep in memory, with no directory (no journal, no resume): in parallel on
+/// `threads` threads (0: all cores), the rows sorted by run. The rows are those [`run`] writes, the
+/// same whatever the thread count; a panic in a run is its row's outcome.
+pub fn run_in_memory(sweep: &Sweep, threads: usize) -> Result<Vec<Row>, SweepError> {
+    use rayon::prelude::*;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| {
+            SweepError::Spec(spec::SpecError {
+                what: "threads".into(),
+                reason: format!("cannot start {threads} threads: {e}"),
+            })
+        })?;
+    let mut rows: Vec<Row> = pool.install(|| {
+        (0..sweep.def.runs())
+            .into_par_iter()
+            .map(|i| sweep.run_one(i))
+            .collect()
+    });
+    rows.sort_by_key(|r| r.run);
+    Ok(rows)
 }
 
 fn progress_bar(show: bool, len: usize, done_before: usize) -> Option<indicatif::ProgressBar> {

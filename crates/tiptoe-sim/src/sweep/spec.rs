@@ -340,6 +340,39 @@ pub fn is_sweep_file(path: &Path) -> bool {
         .is_some_and(|t| t.contains_key("sweep"))
 }
 
+impl SweepTable {
+    /// The `[sweep]` table of a sweep file, or, for a scenario file, a table naming it.
+    pub fn for_file(file: &Path) -> Result<SweepTable, SpecError> {
+        if is_sweep_file(file) {
+            read_sweep_file(file)
+        } else {
+            Ok(SweepTable {
+                scenario: file.to_path_buf(),
+                ..Default::default()
+            })
+        }
+    }
+}
+
+/// What the command line (`tiptoe sweep --vary ... --seeds ...`) or the Python package gives beside
+/// the file: each given field replaces the table's, and `vary` and `set` add to its lists (a `vary`
+/// key the table has already is replaced).
+#[derive(Debug, Clone, Default)]
+pub struct SweepOptions {
+    /// The scenario's variant (label).
+    pub variant: Option<String>,
+    /// Random samples per grid point.
+    pub samples: Option<usize>,
+    /// Sensor-noise seeds per sample.
+    pub seeds: Option<usize>,
+    /// Seed of the random parameters.
+    pub seed: Option<u64>,
+    /// `KEY=SPEC` parameters.
+    pub vary: Vec<String>,
+    /// `KEY=VALUE` fixed overrides.
+    pub set: Vec<String>,
+}
+
 /// A whole sweep definition, before the scenario is read.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SweepDef {
@@ -426,6 +459,35 @@ impl SweepDef {
             metrics: table.metric,
             title: table.title,
         })
+    }
+
+    /// Build from a `[sweep]` table and what the command line adds to it (see [`SweepOptions`]).
+    pub fn with_options(mut table: SweepTable, o: &SweepOptions) -> Result<SweepDef, SpecError> {
+        if o.variant.is_some() {
+            table.variant = o.variant.clone();
+        }
+        if o.samples.is_some() {
+            table.samples = o.samples;
+        }
+        if o.seeds.is_some() {
+            table.seeds = o.seeds;
+        }
+        if o.seed.is_some() {
+            table.seed = o.seed;
+        }
+        let vary = o
+            .vary
+            .iter()
+            .map(|v| Param::parse(v))
+            .collect::<Result<Vec<_>, _>>()?;
+        let set = o
+            .set
+            .iter()
+            .map(|s| {
+                Override::parse(s).map_err(|e| spec_err(format!("--set `{}`", e.key), e.reason))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        SweepDef::new(table, &vary, &set)
     }
 
     /// The number of grid points (the product of the lists' lengths).

@@ -44,7 +44,8 @@ pub struct Meta {
 }
 
 impl Meta {
-    fn of(sweep: &Sweep) -> Meta {
+    /// The description of a prepared sweep (what `sweep.json` holds).
+    pub fn of(sweep: &Sweep) -> Meta {
         Meta {
             hash: sweep.hash.clone(),
             tiptoe_version: env!("CARGO_PKG_VERSION").into(),

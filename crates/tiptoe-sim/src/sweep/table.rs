@@ -1,6 +1,7 @@
 //! The rows as a table: `runs.csv` (pandas reads it as it is: one header line, `,` separated, empty
 //! fields for missing numbers, text quoted only when it must be) and `runs.parquet` (one row group,
-//! plain encoding, uncompressed; pandas, polars and pyarrow read it directly).
+//! plain encoding, uncompressed; pandas, polars and pyarrow read it directly), written from the typed
+//! columns of [`typed_columns`], which the Python package returns as they are.
 //!
 //! Columns: `run`, `point`, `sample`, `seed_index` (integers), one per parameter (integers if all its
 //! values are, else numbers, else text), `outcome` (text), `stayed_up` (bool), `end_time` (s, missing if
@@ -112,53 +113,55 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
     out
 }
 
-/// The Parquet bytes of the rows (sorted by run).
-pub fn parquet(meta: &Meta, rows: &[Row]) -> Result<Vec<u8>, parquet::errors::ParquetError> {
-    use parquet::basic::{ConvertedType, Repetition, Type as Physical};
-    use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
-    use parquet::file::properties::WriterProperties;
-    use parquet::file::writer::SerializedFileWriter;
-    use parquet::schema::types::Type;
+/// A typed column of the table (as `runs.parquet` stores it; `None`: missing).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Column {
+    /// Integers: `run`, `point`, `sample`, `seed_index`, and a parameter whose values are all whole.
+    Int(Vec<i64>),
+    /// Numbers: a numeric parameter, `end_time` (s), the metrics.
+    Float(Vec<Option<f64>>),
+    /// Text: a parameter with text values, `outcome`, `reason`.
+    Text(Vec<Option<String>>),
+    /// `stayed_up`.
+    Bool(Vec<bool>),
+}
 
-    enum Col {
-        Int(Vec<i64>),
-        Float(Vec<Option<f64>>),
-        Text(Vec<Option<String>>),
-        Bool(Vec<bool>),
-    }
-    let mut cols: Vec<(String, Col)> = Vec::new();
-    let ints = |f: fn(&Row) -> usize| Col::Int(rows.iter().map(|r| f(r) as i64).collect());
+/// The table's columns with their names (see [`columns`]), typed as in the module docs: what
+/// `runs.parquet` holds, and what the Python package returns. Rows in the order given.
+pub fn typed_columns(meta: &Meta, rows: &[Row]) -> Vec<(String, Column)> {
+    let mut cols: Vec<(String, Column)> = Vec::new();
+    let ints = |f: fn(&Row) -> usize| Column::Int(rows.iter().map(|r| f(r) as i64).collect());
     cols.push(("run".into(), ints(|r| r.run)));
     cols.push(("point".into(), ints(|r| r.point)));
     cols.push(("sample".into(), ints(|r| r.sample)));
     cols.push(("seed_index".into(), ints(|r| r.seed_index)));
     for (k, name) in meta.params.iter().enumerate() {
         let col = match kind_of(rows, k) {
-            Kind::Int => Col::Int(
+            Kind::Int => Column::Int(
                 rows.iter()
                     .map(|r| r.params[k].as_integer().unwrap_or(0))
                     .collect(),
             ),
-            Kind::Float => Col::Float(rows.iter().map(|r| Some(as_f64(&r.params[k]))).collect()),
-            Kind::Text => Col::Text(rows.iter().map(|r| Some(as_text(&r.params[k]))).collect()),
+            Kind::Float => Column::Float(rows.iter().map(|r| Some(as_f64(&r.params[k]))).collect()),
+            Kind::Text => Column::Text(rows.iter().map(|r| Some(as_text(&r.params[k]))).collect()),
         };
         cols.push((name.clone(), col));
     }
     cols.push((
         "outcome".into(),
-        Col::Text(rows.iter().map(|r| Some(r.outcome.clone())).collect()),
+        Column::Text(rows.iter().map(|r| Some(r.outcome.clone())).collect()),
     ));
     cols.push((
         "stayed_up".into(),
-        Col::Bool(rows.iter().map(|r| r.stayed_up()).collect()),
+        Column::Bool(rows.iter().map(|r| r.stayed_up()).collect()),
     ));
     cols.push((
         "end_time".into(),
-        Col::Float(rows.iter().map(|r| r.end_time).collect()),
+        Column::Float(rows.iter().map(|r| r.end_time).collect()),
     ));
     cols.push((
         "reason".into(),
-        Col::Text(
+        Column::Text(
             rows.iter()
                 .map(|r| Some(r.reason.clone()).filter(|s| !s.is_empty()))
                 .collect(),
@@ -167,14 +170,26 @@ pub fn parquet(meta: &Meta, rows: &[Row]) -> Result<Vec<u8>, parquet::errors::Pa
     for (k, m) in meta.metrics.iter().enumerate() {
         cols.push((
             m.name.clone(),
-            Col::Float(
+            Column::Float(
                 rows.iter()
                     .map(|r| r.metrics[k].filter(|x| x.is_finite()))
                     .collect(),
             ),
         ));
     }
+    cols
+}
 
+/// The Parquet bytes of the rows (sorted by run).
+pub fn parquet(meta: &Meta, rows: &[Row]) -> Result<Vec<u8>, parquet::errors::ParquetError> {
+    use parquet::basic::{ConvertedType, Repetition, Type as Physical};
+    use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
+    use parquet::file::properties::WriterProperties;
+    use parquet::file::writer::SerializedFileWriter;
+    use parquet::schema::types::Type;
+    use Column as Col;
+
+    let cols = typed_columns(meta, rows);
     let fields = cols
         .iter()
         .map(|(name, c)| {
