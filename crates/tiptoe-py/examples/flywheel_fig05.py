@@ -38,7 +38,8 @@ except ImportError:
 # %% Fig 5: tracking ramps and a sine with the preview filter
 run = tiptoe.simulate("scenarios/fig05-tracking.toml")
 tr = run.trajectory
-print(run, "| delays:", [f"{c['ours'] * 1e3:.1f} ms" for c in run.claims() if c["quantity"].startswith("delay")])
+# each claim carries its unit (the delays are stated in ms, as the paper states them)
+print(run, "| delays:", [f"{c['ours']:.1f} {c['unit']}" for c in run.claims() if c["quantity"].startswith("delay")])
 
 # %%
 units = {c["name"]: c["unit"] for c in run.columns}
