@@ -1,6 +1,6 @@
-//! The conformance checks of `controllers::conformance` on the paper's controller and on the blend of
-//! two of them: output is pure, update does not see how often output ran, and a control period
-//! (output + update, online preview filters included) allocates nothing.
+//! The conformance checks of `controllers::conformance` on the paper's controller (on both torque
+//! paths) and on the blend of two of them: output is pure, update does not see how often output ran,
+//! and a control period (output + update, online preview filters included) allocates nothing.
 //!
 //! This binary installs the counting allocator, which counts per thread.
 #![allow(non_snake_case)]
@@ -12,7 +12,7 @@ use tiptoe_core::controllers::conformance::{
 use tiptoe_core::design::{MotionGains, PoleSet, ZeroSet};
 use tiptoe_core::{
     Blend, ControlLaw, DriftCompensation, Featherstone, FeatherstoneSettings, FilterKind,
-    FilterSettings, GainSchedule, Model, Plan, PlanSpec, Redefinition, Sensed,
+    FilterSettings, GainSchedule, Model, Plan, PlanSpec, Redefinition, Sensed, TorquePath,
 };
 
 #[global_allocator]
@@ -74,6 +74,17 @@ fn law(kind: FilterKind, keep_y2_from: Option<f64>) -> Featherstone {
     .unwrap()
 }
 
+/// The same law on the torque path it does not pick for the triple pendulum, so that both paths are
+/// checked.
+fn law_other_path(kind: FilterKind, keep_y2_from: Option<f64>) -> Featherstone {
+    let l = law(kind, keep_y2_from);
+    let other = match l.torque_path() {
+        TorquePath::FullH => TorquePath::Recursive,
+        TorquePath::Recursive => TorquePath::FullH,
+    };
+    l.with_torque_path(other)
+}
+
 fn blend(kind: FilterKind) -> Blend<Featherstone, Featherstone> {
     Blend::new(law(kind, Some(0.05)), law(kind, None), 0.05, 0.08).unwrap()
 }
@@ -116,6 +127,7 @@ fn featherstone_output_is_pure() {
     for kind in [FilterKind::Online, FilterKind::Exact, FilterKind::None] {
         pure_along(&mut law(kind, None));
         pure_along(&mut law(kind, Some(0.05)));
+        pure_along(&mut law_other_path(kind, None));
     }
 }
 
@@ -131,6 +143,7 @@ fn update_does_not_see_outputs() {
     let v = states();
     let s = sensed(&v);
     check_update_ignores_output(|| law(FilterKind::Online, None), &s, 1e-3).unwrap();
+    check_update_ignores_output(|| law_other_path(FilterKind::Online, None), &s, 1e-3).unwrap();
     check_update_ignores_output(|| blend(FilterKind::Online), &s, 1e-3).unwrap();
 }
 
@@ -168,8 +181,8 @@ fn the_purity_check_catches_an_impure_law() {
     assert!(e.contains("changed between two calls"), "{e}");
 }
 
-/// Every control period of the paper's controller with online preview filters, and of a blend of two
-/// of them, allocates nothing (the redefinition of y2 and the blend window are inside the states).
+/// Every control period of the paper's controller with online preview filters (on both torque paths),
+/// and of a blend of two of them, allocates nothing (the redefinition of y2 and the blend window are inside the states).
 #[test]
 fn a_control_period_allocates_nothing() {
     // the counter counts: a positive control first
@@ -180,8 +193,9 @@ fn a_control_period_allocates_nothing() {
     let v = states();
     let s = sensed(&v);
     let mut f = law(FilterKind::Online, None);
+    let mut other = law_other_path(FilterKind::Online, None);
     let mut bl = blend(FilterKind::Online);
-    for l in [&mut f as &mut dyn ControlLaw, &mut bl] {
+    for l in [&mut f as &mut dyn ControlLaw, &mut other, &mut bl] {
         // cross the events first (crossing is not part of a control period), then 100 periods; 5000
         // more make the preview filters rebuild every chunk at least once
         l.cross_event(1.0).unwrap();

@@ -9,8 +9,10 @@
 //! 2. **reference**: the filtered balance command y2f with its derivatives, the y3 commands and the
 //!    filtered ẏ3c, from the plan (converted into this law's coordinates when they differ from the
 //!    plan's, as for the outgoing law of a blended redefinition of y2);
-//! 3. **balance model**: H and C of the controller's model at the sensed state (CRBA + RNEA), with
-//!    the IMU-drift estimate subtracted from q1, and Y1, Y2, Y3, Tc (§3, §6) for the balance motion W;
+//! 3. **balance model**: rows 0 and 1 of H and all of C of the controller's model at the sensed state
+//!    (the momenta of the subtrees and the RNEA, O(n); or the whole H by the CRBA, see *Two paths*),
+//!    with the IMU-drift estimate subtracted from q1, and Y1, Y2, Y3, Tc (§3, §6) for the balance
+//!    motion W;
 //! 4. **gains**: Eq 33 from the designed poles, recomputed from the current Tc (the paper's approach:
 //!    the pole -1/Tc follows the current Tc) or held fixed;
 //! 5. **balance law**: Eq 39, `u = y2f + α1 ẏ2f + α2 ÿ2f`, and Eq 48 (Eq 27 when there is no y3),
@@ -22,6 +24,16 @@
 //! 8. **torques**: q̈ = (0, q̈1, G (ÿ2, ÿ3)) and the actuated torques are rows 2..n of H q̈ + C. That is
 //!    Eq 50's G^T τa = w solved exactly: for a kinematic tree G is square and the solution unique, so
 //!    no redundancy policy is needed (kinematic loops and Eq 50's policy will plug in here).
+//!
+//! Steps 7 and 8 are [`crate::balance_torques::eq49`], shared with the O(n) computation there.
+//!
+//! ## Two paths, one law
+//! Steps 3, 7 and 8 run on one of two [`TorquePath`]s, which give the same torques to rounding
+//! (`tests/featherstone_paths.rs` compares the law's outputs on random trees with random balance
+//! motions): [`TorquePath::Recursive`], O(n), reads rows 0 and 1 of H from the composite inertias and
+//! gets the torques from one inverse-dynamics pass; [`TorquePath::FullH`] forms the whole H by the
+//! CRBA and multiplies, O(n²). [`Featherstone::new`] picks [`TorquePath::for_model`] (the whole H for
+//! robots too small for the second pass to pay); [`Featherstone::with_torque_path`] overrides it.
 //!
 //! `output` is pure: it changes only scratch buffers, so calling it twice gives the same torques and
 //! signals. The law's state, named here in full, changes only in [`ControlLaw::update`] (once per
@@ -40,6 +52,7 @@
 #![allow(non_snake_case)]
 
 use crate::balance::{Balance, BalanceMotion};
+use crate::balance_torques::{self, momentum_rows, Demand, TorquePath};
 use crate::controllers::{ControlFailure, ControlLaw, Sensed};
 use crate::design::{
     gains_from_coefficients, BalanceGains, FeedforwardGains, MotionGains, PolePlacement, PoleSet,
@@ -48,7 +61,6 @@ use crate::design::{
 use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::plan::Plan;
-use crate::rnea::h_and_c;
 use crate::signal::Derivs;
 use crate::workspace::Workspace;
 use serde::Serialize;
@@ -226,6 +238,8 @@ pub struct Featherstone {
     drift: Option<DriftCompensation>,
     /// How many of the plan's balance motions this law follows (the rest it converts into the last).
     followed: usize,
+    /// How steps 3, 7 and 8 compute (see the module docs).
+    path: TorquePath,
     names: Vec<String>,
     record_names: Vec<String>,
     state: State,
@@ -239,7 +253,6 @@ pub struct Featherstone {
     y: Vec<f64>,
     yd: Vec<f64>,
     ydd: Vec<f64>,
-    qdd: Vec<f64>,
     qa: Vec<f64>,
     y2f: Derivs,
     y3c: Vec<Derivs>,
@@ -254,6 +267,7 @@ impl std::fmt::Debug for Featherstone {
         f.debug_struct("Featherstone")
             .field("model", &self.model.name)
             .field("plan", &self.plan)
+            .field("path", &self.path)
             .field("state", &self.state)
             .finish_non_exhaustive()
     }
@@ -313,6 +327,7 @@ impl Featherstone {
             fixed,
             drift: settings.drift,
             followed,
+            path: TorquePath::for_model(&model),
             names: SIGNALS.iter().map(|s| s.to_string()).collect(),
             record_names,
             state: State {
@@ -335,7 +350,6 @@ impl Featherstone {
             y: vec![0.0; n - 1],
             yd: vec![0.0; n - 1],
             ydd: vec![0.0; n - 1],
-            qdd: vec![0.0; n],
             qa: vec![0.0; n - 1],
             y2f: Derivs::default(),
             y3c: vec![Derivs::default(); n3],
@@ -344,6 +358,19 @@ impl Featherstone {
             plan,
             model,
         })
+    }
+
+    /// The same law computing on `path` (see the module docs: both give the same torques to
+    /// rounding; the default is [`TorquePath::for_model`]).
+    pub fn with_torque_path(mut self, path: TorquePath) -> Featherstone {
+        self.path = path;
+        self.cache.valid = false;
+        self
+    }
+
+    /// The path steps 3, 7 and 8 compute on.
+    pub fn torque_path(&self) -> TorquePath {
+        self.path
     }
 
     /// The controller's own model.
@@ -369,6 +396,13 @@ impl Featherstone {
     /// The balance model of the last output (scratch: valid after an output).
     pub fn balance(&self) -> &Balance {
         &self.balance
+    }
+
+    /// The joint accelerations q̈1..q̈n (rad/s² or m/s²) that the last output planned (Eq 49:
+    /// q̈ = (q̈1, G (ÿ2, ÿ3))) and whose inverse dynamics are its torques (scratch: valid after an
+    /// output that succeeded).
+    pub fn planned_qdd(&self) -> &[f64] {
+        self.ws.qdd.as_slice()
     }
 
     /// The current estimate of the error in the q1 reading (rad).
@@ -496,13 +530,19 @@ impl Featherstone {
         Ok(())
     }
 
-    /// Step 3: H, C and the balance model of the controller's model at the sensed state, q1 corrected
-    /// by the drift estimate. Returns the Tc for the -1/Tc pole (the latched one where c_y ≤ 0).
+    /// Step 3: rows 0 and 1 of H (or all of H, on [`TorquePath::FullH`]), C and the balance model of
+    /// the controller's model at the sensed state, q1 corrected by the drift estimate. Returns the Tc for the -1/Tc pole (the latched one where c_y ≤ 0).
     /// Errors where D = 0: no control law exists there.
     fn balance_model(&mut self, s: &Sensed) -> Result<f64, ControlFailure> {
         self.q_corrected.copy_from_slice(s.q);
         self.q_corrected[0] -= self.state.q1_bias;
-        h_and_c(&self.model, &mut self.ws, &self.q_corrected, s.qd);
+        momentum_rows(
+            &self.model,
+            &mut self.ws,
+            &self.q_corrected,
+            s.qd,
+            self.path,
+        );
         let k = self.control_index();
         let motion = self.plan.schedule().motion(k);
         let status = self.balance.update(&self.model, &self.ws, motion, s.qd);
@@ -572,44 +612,31 @@ impl Featherstone {
         }
     }
 
-    /// Step 7, Eq 49 rows 0 and 1:
-    /// `[H01 H02; H11 H12] [q̈1; ÿ2] = [-L⃛/g - C0 - H03 ÿ3; -C1 - H13 ÿ3]`; returns (q̈1, ÿ2).
-    fn eq49(&self, Lddd: f64) -> (f64, f64) {
-        let (b, ws) = (&self.balance, &self.ws);
-        let g = self.model.gravity;
-        let (mut r0, mut r1) = (-Lddd / g - ws.C[0], -ws.C[1]);
-        for k in 0..b.H03.len() {
-            r0 -= b.H03[k] * self.ydd[k + 1];
-            r1 -= b.H13[k] * self.ydd[k + 1];
+    /// Steps 7 and 8: Eq 49 rows 0 and 1,
+    /// `[H01 H02; H11 H12] [q̈1; ÿ2] = [-L⃛/g - C0 - H03 ÿ3; -C1 - H13 ÿ3]`, then τ2..τn into `tau`
+    /// ([`balance_torques::eq49`]); returns (q̈1, ÿ2). Needs ÿ3 in `ydd[1..]`.
+    fn eq49(&mut self, Lddd: f64, tau: &mut [f64]) -> Result<(f64, f64), ControlFailure> {
+        let motion = self.plan.schedule().motion(self.control_index());
+        let demand = Demand {
+            Lddd,
+            y3dd: &self.ydd[1..],
+        };
+        let s = balance_torques::eq49(
+            &self.model,
+            &mut self.ws,
+            motion,
+            &self.balance,
+            &demand,
+            self.path,
+            tau,
+        );
+        if let Some(k) = tau.iter().position(|t| !t.is_finite()) {
+            return Err(ControlFailure::NonFiniteOutput {
+                joint: k + 2,
+                value: tau[k],
+            });
         }
-        let q1dd = (r0 * b.H12 - b.H02 * r1) / b.D;
-        let y2dd = (b.H01 * r1 - b.H11 * r0) / b.D;
-        (q1dd, y2dd)
-    }
-
-    /// Step 8: q̈ = (q̈1, G ÿ), then τ_a = rows 2..n of H q̈ + C.
-    fn torques(&mut self, q1dd: f64, y2dd: f64, tau: &mut [f64]) -> Result<(), ControlFailure> {
-        let n = self.model.dof();
-        self.ydd[0] = y2dd;
-        let k = self.control_index();
-        self.plan
-            .schedule()
-            .motion(k)
-            .qa_from_y(&self.ydd, &mut self.qa);
-        self.qdd[0] = q1dd;
-        self.qdd[1..].copy_from_slice(&self.qa);
-        let ws = &self.ws;
-        for i in 2..=n {
-            let mut t = ws.C[i];
-            for j in 1..=n {
-                t += ws.H[(i, j)] * self.qdd[j - 1];
-            }
-            if !t.is_finite() {
-                return Err(ControlFailure::NonFiniteOutput { joint: i, value: t });
-            }
-            tau[i - 2] = t;
-        }
-        Ok(())
+        Ok((s.q1dd, s.y2dd))
     }
 
     /// Steps 3-8 on the reference in scratch.
@@ -622,8 +649,7 @@ impl Featherstone {
         motion.y_from_qa(&s.qd[1..], &mut self.yd);
         let (Lddd, u) = self.balance_law(&gains);
         self.motion_law();
-        let (q1dd, y2dd) = self.eq49(Lddd);
-        self.torques(q1dd, y2dd, tau)?;
+        let (q1dd, y2dd) = self.eq49(Lddd, tau)?;
         let b = &self.balance;
         Ok(Signals {
             qf: self.y2f.q,
