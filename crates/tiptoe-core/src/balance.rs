@@ -253,21 +253,26 @@ impl Balance {
         self.g = g;
         self.cx = ws.IC[0].h[0] / m - sp[0];
         self.cy = ws.IC[0].h[1] / m - sp[1];
+        // one pass over the rows for the momenta (L = H_1· q̇, p_0 = H_0· q̇) and for H02, H12 = H_0· W,
+        // H_1· W (each sum in the order of j, as separate passes would add them)
         let (mut L, mut p0) = (0.0, 0.0);
-        for j in 1..=n {
-            L += H(1, j) * qd[j - 1];
-            p0 += H(0, j) * qd[j - 1];
+        let (mut H02, mut H12) = (0.0, 0.0);
+        let (S, F, qd, W) = (&S[..n + 1], &F[..n + 1], &qd[..n], &motion.W[..n - 1]);
+        let (h01, h11) = (S[0].dot(F[1]), S[1].dot(F[1]));
+        L += h11 * qd[0];
+        p0 += h01 * qd[0];
+        for j in 2..=n {
+            let (h0, h1) = (S[0].dot(F[j]), S[1].dot(F[j]));
+            L += h1 * qd[j - 1];
+            p0 += h0 * qd[j - 1];
+            H02 += h0 * W[j - 2];
+            H12 += h1 * W[j - 2];
         }
         self.L = L;
         self.Ld = -m * g * self.cx;
         self.Ldd = -g * p0;
-        self.H01 = H(0, 1);
-        self.H11 = H(1, 1);
-        let (mut H02, mut H12) = (0.0, 0.0);
-        for (k, w) in motion.W.iter().enumerate() {
-            H02 += H(0, k + 2) * w;
-            H12 += H(1, k + 2) * w;
-        }
+        self.H01 = h01;
+        self.H11 = h11;
         self.H02 = H02;
         self.H12 = H12;
         let D = H12 * self.H01 - self.H11 * H02;

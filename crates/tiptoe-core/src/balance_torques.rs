@@ -22,8 +22,9 @@
 //!
 //! So a tick costs O(n), where the CRBA's whole H costs O(n·depth) and the product H q̈ O(n²). The
 //! whole-H path ([`TorquePath::FullH`]) is kept: it is the reference the recursive one is tested against
-//! (equal to 1e-12 relative on random trees, `tests/balance_torques.rs`), and [`TorquePath::for_model`]
-//! picks it for robots so small that forming H costs less than the second pass. (Models are trees; a
+//! (equal to 1e-12 relative on random trees, `tests/balance_torques.rs`, and in the paper's controller,
+//! which computes on either, `tests/featherstone_paths.rs`), and [`TorquePath::for_model`] picks it for
+//! robots so small that forming H costs no more than the second pass. (Models are trees; a
 //! mechanism with kinematic loops would need the whole H of the loop-closed system, and would take the
 //! full path.)
 #![allow(non_snake_case)]
@@ -46,8 +47,10 @@ pub enum TorquePath {
     Recursive,
 }
 
-/// Below this many joints the whole H is the faster path (measured with
-/// `cargo bench -p tiptoe-core --bench tick -- eq49_path`: see the README's benchmarks).
+/// Below this many joints the whole H is the faster path, or as fast (measured on the paper's
+/// controller's whole control period with `cargo bench -p tiptoe-core --bench tick --
+/// control_tick_path`, and on the dynamics alone with `--bench tick_over_n`: see the README's
+/// benchmarks).
 pub const RECURSIVE_FROM_DOF: usize = 4;
 
 impl TorquePath {

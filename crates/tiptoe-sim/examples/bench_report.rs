@@ -1,5 +1,6 @@
 //! The benchmark figures of the README, from measurements: `docs/bench/tick-over-n.{csv,png}` from the
-//! criterion results of `cargo bench -p tiptoe-core --bench tick_over_n` (run that first), and
+//! criterion results of `cargo bench -p tiptoe-core --bench tick` (run that first: its group
+//! `control_tick_path`, the paper's controller's whole control period on each torque path), and
 //! `docs/bench/work-precision.{csv,png}` from Fig 5 runs at a range of tolerances with each integrator.
 //!
 //! Run: `cargo run --release -p tiptoe-sim --example bench_report -- tick` (or `work-precision`, or
@@ -18,7 +19,7 @@ use tiptoe_sim::sim::{run, Outcome};
 type Res<T> = Result<T, Box<dyn Error>>;
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-/// The chain lengths of `benches/tick_over_n.rs`.
+/// The chain lengths of `tiptoe-core`'s `benches/tick.rs`.
 const LINKS: [usize; 6] = [8, 16, 32, 64, 128, 256];
 const BLUE: RGBColor = RGBColor(31, 119, 180);
 const RED: RGBColor = RGBColor(214, 39, 40);
@@ -77,7 +78,7 @@ fn criterion_mean_ns(id: &str) -> Res<f64> {
         .join("new/estimates.json");
     let text = std::fs::read_to_string(&path).map_err(|e| {
         format!(
-            "{}: {e} (run `cargo bench -p tiptoe-core --bench tick_over_n` first)",
+            "{}: {e} (run `cargo bench -p tiptoe-core --bench tick` first)",
             path.display()
         )
     })?;
@@ -113,11 +114,11 @@ fn png(
 }
 
 fn tick_over_n(out: &Path) -> Res<()> {
-    // the part of a control tick that grows with n: the dynamics (rows 0 and 1 of H and C, or all of
-    // H), the balance model, Eq 49 and the torques (benches/tick_over_n.rs)
+    // one control period of the paper's controller (output and update) on each torque path
+    // (tiptoe-core's benches/tick.rs)
     let series = [
-        ("O(n) path", "eq49_path/Recursive", BLUE),
-        ("whole-H path", "eq49_path/FullH", RED),
+        ("O(n) path", "control_tick_path/Recursive", BLUE),
+        ("whole-H path", "control_tick_path/FullH", RED),
     ];
     let mut csv = String::from("n");
     for (label, _, _) in &series {
