@@ -139,6 +139,9 @@ pub fn reproduce(out: PathBuf, scenarios: Option<PathBuf>, allow_large: bool) ->
         .iter()
         .map(Tradeoff::load)
         .collect::<Result<Vec<_>, _>>()?;
+    // the paper's studies as sweeps (sweeps/*.toml beside the scenarios folder)
+    let sweeps_dir = dir.parent().unwrap_or(Path::new(".")).join("sweeps");
+    let sweeps = crate::sweep::studies(&sweeps_dir)?;
     let staging = OutputDir::create(&out).with_context(|| format!("--out {}", out.display()))?;
     let mut runs = Vec::new();
     for set in &sets {
@@ -181,6 +184,27 @@ pub fn reproduce(out: PathBuf, scenarios: Option<PathBuf>, allow_large: bool) ->
     if !tradeoffs.is_empty() {
         md.push_str("\n## Trade-offs\n\n");
         md.push_str(&tradeoffs);
+    }
+    let mut studies = String::new();
+    for (file, sweep) in &sweeps {
+        let name = file
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("sweep")
+            .to_string();
+        eprintln!("running the sweep {}", file.display());
+        let section = crate::sweep::run_study(sweep, &staging.path().join(&name), &name)
+            .with_context(|| format!("sweep {}", file.display()))?;
+        studies.push_str(&section);
+    }
+    if !studies.is_empty() {
+        md.push_str("\n## Robustness sweeps\n\n");
+        md.push_str(
+            "The paper's one-at-a-time studies run over a grid (`sweeps/*.toml`, run by `tiptoe \
+             sweep FILE`; see the README's Sweeps section). A run stays up if it completes without a \
+             fall; intervals are 95% Wilson score intervals.\n\n",
+        );
+        md.push_str(&studies);
     }
     staging.write("RESULTS.md", md.as_bytes())?;
     let written = staging.commit()?;

@@ -165,3 +165,55 @@ pub fn run(a: SweepArgs) -> Result<()> {
     }
     Ok(())
 }
+
+/// The paper's studies as sweeps, `DIR/*.toml` (none if the folder is absent), each prepared (its
+/// scenario read and every parameter value checked) before anything runs.
+pub fn studies(dir: &Path) -> Result<Vec<(PathBuf, Sweep)>> {
+    if !dir.is_dir() {
+        return Ok(Vec::new());
+    }
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|f| {
+            let def = SweepDef::new(sweep::spec::read_sweep_file(&f)?, &[], &[])
+                .with_context(|| format!("sweep {}", f.display()))?;
+            let sweep = Sweep::prepare(def).with_context(|| format!("sweep {}", f.display()))?;
+            Ok((f, sweep))
+        })
+        .collect()
+}
+
+/// Run a study on all cores into `dir` (a folder of the results, named `name` in RESULTS.md) and give
+/// its section of RESULTS.md.
+pub fn run_study(sweep: &Sweep, dir: &Path, name: &str) -> Result<String> {
+    let settings = RunSettings {
+        dir: dir.to_path_buf(),
+        shard: Shard::ALL,
+        threads: 0,
+        progress: false,
+        finish: true,
+    };
+    let report = sweep::run(sweep, &settings)?;
+    eprintln!(
+        "  {} runs in {:.2} s on {} thread(s)",
+        report.ran, report.seconds, report.threads
+    );
+    let d = sweep::SweepDir::open(dir, sweep)?;
+    let rows = d.rows()?;
+    let summary = sweep::summary::summarize(&d.meta, &rows);
+    let plots: Vec<String> = report
+        .written
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+        .filter_map(|p| p.file_stem().and_then(|s| s.to_str()).map(String::from))
+        .collect();
+    Ok(sweep::report::section(
+        &d.meta, &summary, &rows, name, &plots,
+    ))
+}

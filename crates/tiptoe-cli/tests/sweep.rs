@@ -198,3 +198,87 @@ fn a_bad_vary_names_the_key() {
     );
     assert!(!tmp("bad2").exists(), "nothing written for a bad sweep");
 }
+
+/// `reproduce` runs the sweeps of the `sweeps/` folder beside its scenarios folder: each into a folder
+/// of the results, with a section of RESULTS.md that states the boundary it found.
+#[test]
+fn reproduce_runs_the_sweeps_beside_the_scenarios() {
+    let t = tmp("reproduce");
+    let (scenarios, sweeps) = (t.join("scenarios"), t.join("sweeps"));
+    std::fs::create_dir_all(&scenarios).unwrap();
+    std::fs::create_dir_all(&sweeps).unwrap();
+    let model = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/flywheel.toml"
+    ));
+    // a small step of the flywheel under the high-gain controller, whose model's radius of gyration
+    // is wrong
+    std::fs::write(
+        scenarios.join("rest.toml"),
+        format!(
+            r#"name = "rest"
+model = {model:?}
+[time]
+start = -2.0
+end = 0.0
+output_dt = 0.01
+[controller]
+poles = "-1/Tc,-20,-20,-20"
+zeros = "-20,-20"
+[initial]
+balanced = true
+[[command]]
+coordinate = "y2"
+segments = [{{ type = "step", at = -1.5, to = 0.1 }}]
+"#
+        ),
+    )
+    .unwrap();
+    std::fs::write(
+        sweeps.join("rest-r.toml"),
+        r#"[sweep]
+scenario = "../scenarios/rest.toml"
+title = "the controller's radius of gyration"
+description = "A small step."
+vary = ["controller_model.flywheel.radius_of_gyration=0.50:0.60:6"]
+"#,
+    )
+    .unwrap();
+    let out = t.join("results");
+    let o = tiptoe()
+        .args(["reproduce", "--scenarios"])
+        .arg(&scenarios)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    ok(o);
+    let md = std::fs::read_to_string(out.join("RESULTS.md")).unwrap();
+    let section = &md[md.find("## Robustness sweeps").expect("a sweeps section")..];
+    assert!(
+        section.contains("### the controller's radius of gyration"),
+        "{section}"
+    );
+    // the high-gain controller stays up with the true r = 0.5 and falls with r = 0.6 (Fig 9's sweep
+    // finds its edge at 0.513 m on another command)
+    assert!(
+        section.contains(
+            "every run stayed up at `controller_model.flywheel.radius_of_gyration` = 0.5 m;"
+        ),
+        "{section}"
+    );
+    assert!(
+        section.contains("The boundary lies between 0.5 m and 0.52 m"),
+        "{section}"
+    );
+    assert!(section.contains("every run fell for"), "{section}");
+    assert!(section.contains("(grid step 0.02 m)"), "{section}");
+    assert!(
+        section.contains("![vs-controller_model-flywheel-radius_of_gyration](rest-r/"),
+        "{section}"
+    );
+    let table = csv(&out.join("rest-r"));
+    assert_eq!(table.lines().count(), 7, "{table}");
+    assert!(out.join("rest-r/columns.json").exists());
+    let _ = std::fs::remove_dir_all(&t);
+}

@@ -245,3 +245,40 @@ fn a_bad_vary_names_the_key() {
     let e = bad("variant=q2 medium");
     assert!(e.contains("q2 medium") && e.contains("q2 fast"), "{e}");
 }
+
+/// Every study in `sweeps/` is a valid sweep of its scenario: its file parses, its scenario and every
+/// parameter value are checked, its display labels name values it varies.
+#[test]
+fn the_studies_in_sweeps_are_valid() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../sweeps");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let f = e.unwrap().path();
+        if f.extension().is_none_or(|x| x != "toml") {
+            continue;
+        }
+        n += 1;
+        let table = tiptoe_sim::sweep::spec::read_sweep_file(&f).unwrap();
+        let def = SweepDef::new(table, &[], &[]).unwrap();
+        let s = Sweep::prepare(def).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        assert!(
+            s.def.description.is_some(),
+            "{}: no description",
+            f.display()
+        );
+        for label in s.def.labels.keys() {
+            let varied = s.def.vary.iter().any(|p| match &p.values {
+                tiptoe_sim::sweep::Values::List { values } => {
+                    values.iter().any(|v| v.as_str() == Some(label.as_str()))
+                }
+                _ => false,
+            });
+            assert!(
+                varied,
+                "{}: label for {label:?}, which is not varied",
+                f.display()
+            );
+        }
+    }
+    assert!(n >= 3, "the three studies of the paper");
+}

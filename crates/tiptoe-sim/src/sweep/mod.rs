@@ -15,6 +15,7 @@
 //! not retried a third time).
 
 pub mod plots;
+pub mod report;
 pub mod spec;
 pub mod store;
 pub mod summary;
@@ -250,15 +251,7 @@ impl Sweep {
             .variant(first, &def.set)
             .map_err(scen(String::new()))?;
         let base_seed = base.spec.sensors.seed;
-        let mut metrics: Vec<MetricColumn> = summary_keys(&base)
-            .into_iter()
-            .map(|k| MetricColumn {
-                description: format!("run summary: {k}"),
-                unit: String::new(),
-                source: MetricSource::Summary(k.clone()),
-                name: k,
-            })
-            .collect();
+        let mut metrics: Vec<MetricColumn> = summary_columns(&base);
         let applies = |c: &PaperClaim| {
             let l = c.variant.clone().unwrap_or_else(|| labels[0].clone());
             used.iter()
@@ -278,8 +271,8 @@ impl Sweep {
         for m in &def.metrics {
             metrics.push(MetricColumn {
                 name: m.name.clone(),
-                description: m.metric.describe(),
-                unit: String::new(),
+                description: m.description.clone().unwrap_or_else(|| m.metric.describe()),
+                unit: m.unit.clone(),
                 source: MetricSource::Sweep(m.metric.clone()),
             });
         }
@@ -296,6 +289,8 @@ impl Sweep {
         if let Some(o) = def_for_hash.as_object_mut() {
             o.remove("scenario");
             o.remove("title");
+            o.remove("description");
+            o.remove("labels");
         }
         let text = std::fs::read_to_string(&def.scenario).unwrap_or_default();
         let hashed = format!(
@@ -412,13 +407,44 @@ impl Sweep {
     }
 }
 
-/// The run-summary keys of an n-joint robot's trajectory (see [`crate::runner::summary`]).
-fn summary_keys(base: &crate::scenario::Scenario) -> Vec<String> {
-    let empty = Trajectory::new(crate::sim::scenario_columns(base).unwrap_or_default());
-    match crate::runner::summary(&empty) {
+/// The run-summary columns of the scenario's trajectory (see [`crate::runner::summary`]), each with
+/// the unit of the trajectory column it summarises (`peak_abs_tau2`: tau2's N·m).
+fn summary_columns(base: &crate::scenario::Scenario) -> Vec<MetricColumn> {
+    let names = crate::sim::scenario_columns(base).unwrap_or_default();
+    let cols = crate::columns::describe(&names, &base.robot);
+    let unit_of = |c: &str| {
+        cols.iter()
+            .find(|k| k.name == c)
+            .map_or(String::new(), |k| k.unit.clone())
+    };
+    let keys = match crate::runner::summary(&Trajectory::new(names.clone())) {
         serde_json::Value::Object(m) => m.keys().cloned().collect(),
         _ => vec![],
-    }
+    };
+    keys.into_iter()
+        .map(|k: String| {
+            let (unit, description) = if let Some(c) = k.strip_prefix("peak_abs_error_") {
+                (unit_of(c), format!("largest |{c} - {c}c| over the run"))
+            } else if let Some(c) = k.strip_prefix("rms_error_") {
+                (unit_of(c), format!("RMS of {c} - {c}c over the run"))
+            } else if let Some(c) = k.strip_prefix("peak_abs_") {
+                (unit_of(c), format!("largest |{c}| over the run"))
+            } else if let Some(c) = k.strip_prefix("fraction_") {
+                (
+                    String::new(),
+                    format!("fraction of the output samples with {c} = 1"),
+                )
+            } else {
+                (String::new(), format!("run summary: {k}"))
+            };
+            MetricColumn {
+                source: MetricSource::Summary(k.clone()),
+                name: k,
+                description,
+                unit,
+            }
+        })
+        .collect()
 }
 
 /// How to run a sweep.

@@ -44,6 +44,7 @@
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::metrics::Metric;
@@ -180,6 +181,11 @@ fn number(s: &str) -> Result<f64, String> {
         .ok_or_else(|| format!("`{}` is not a number", s.trim()))
 }
 
+/// `x` to 12 significant digits (a grid's points as the user would write them).
+fn round_sig(x: f64) -> f64 {
+    format!("{x:.11e}").parse().unwrap_or(x)
+}
+
 fn parse_spec(spec: &str) -> Result<Values, String> {
     if spec.is_empty() {
         return Err("no values given".into());
@@ -227,8 +233,13 @@ fn parse_spec(spec: &str) -> Result<Values, String> {
         let ints = whole(top[0]) && whole(top[1]) && step.fract() == 0.0;
         let values = (0..n)
             .map(|k| {
-                // the last point is b exactly, not a + (n-1) step rounded
-                let x = if k + 1 == n { b } else { a + step * k as f64 };
+                // the last point is b exactly, not a + (n-1) step rounded; the others rounded to 12
+                // significant digits, so that 0.40:0.60:41 gives 0.555, not 0.5549999999999999
+                let x = if k + 1 == n {
+                    b
+                } else {
+                    round_sig(a + step * k as f64)
+                };
                 if ints {
                     toml::Value::Integer(x as i64)
                 } else {
@@ -280,6 +291,12 @@ pub struct NamedMetric {
     pub name: String,
     /// How to measure (as in a scenario's `[[paper]]`).
     pub metric: Metric,
+    /// The unit of the value, as it is measured (after the metric's `scale`, if any); default none.
+    #[serde(default)]
+    pub unit: String,
+    /// What it measures, in words (default: the metric's own description, e.g. "max of q2").
+    #[serde(default)]
+    pub description: Option<String>,
 }
 
 /// The `[sweep]` table of a sweep file.
@@ -312,6 +329,13 @@ pub struct SweepTable {
     /// Title for the summary and the plots.
     #[serde(default)]
     pub title: Option<String>,
+    /// What the sweep asks, in words (opens its section of RESULTS.md).
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Names to show in plots and findings for values of list parameters, by the value's text
+    /// (`"high gain, r = 0.53" = "high gains (-20)"`); the tables keep the values themselves.
+    #[serde(default)]
+    pub labels: BTreeMap<String, String>,
 }
 
 #[derive(Deserialize)]
@@ -394,6 +418,12 @@ pub struct SweepDef {
     pub metrics: Vec<NamedMetric>,
     /// Title.
     pub title: Option<String>,
+    /// What the sweep asks, in words.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Display names of list values (see [`SweepTable::labels`]).
+    #[serde(default)]
+    pub labels: BTreeMap<String, String>,
 }
 
 impl SweepDef {
@@ -458,6 +488,8 @@ impl SweepDef {
             seed: table.seed.unwrap_or(0),
             metrics: table.metric,
             title: table.title,
+            description: table.description,
+            labels: table.labels,
         })
     }
 
@@ -488,6 +520,16 @@ impl SweepDef {
             })
             .collect::<Result<Vec<_>, _>>()?;
         SweepDef::new(table, &vary, &set)
+    }
+
+    /// How a parameter value is shown in plots and findings: its name in [`SweepDef::labels`], else
+    /// a string as it is and a number as a TOML literal.
+    pub fn show(&self, v: &toml::Value) -> String {
+        let text = match v {
+            toml::Value::String(s) => s.clone(),
+            other => literal(other),
+        };
+        self.labels.get(&text).cloned().unwrap_or(text)
     }
 
     /// The number of grid points (the product of the lists' lengths).

@@ -289,6 +289,12 @@ pub fn finish(dir: &Path, meta: &Meta, rows: &[Row]) -> Result<Vec<PathBuf>, Swe
         "runs.parquet",
         &super::table::parquet(meta, rows).map_err(|e| io_err(&dir.join("runs.parquet"), e))?,
     )?;
+    put(
+        "columns.json",
+        serde_json::to_string_pretty(&super::table::columns_json(meta))
+            .map_err(|e| io_err(dir, e))?
+            .as_bytes(),
+    )?;
     let summary = super::summary::summarize(meta, rows);
     put(
         "summary.json",

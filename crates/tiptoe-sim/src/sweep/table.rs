@@ -58,6 +58,73 @@ pub fn columns(meta: &Meta) -> Vec<String> {
     c
 }
 
+/// The unit of a varied key, where the key says it ("" for a factor, a seed, a text, or a key not
+/// listed here; `docs/scenarios.md` gives every key's unit).
+pub fn param_unit(key: &str) -> &'static str {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    match last {
+        "rate" => "Hz",
+        "delay" | "start" | "end" | "output_dt" | "Tc" | "imu_drift_rate" => "s",
+        "qd1_noise_rms" => "°/s",
+        "q1_bias" => "rad",
+        "mass" => "kg",
+        "radius_of_gyration" => "m",
+        "inertia" => "kg·m²",
+        _ => "",
+    }
+}
+
+/// `columns.json`: the name, unit and meaning of every column of `runs.csv` and `runs.parquet`.
+pub fn columns_json(meta: &Meta) -> serde_json::Value {
+    let col = |name: &str, unit: &str, meaning: String| serde_json::json!({ "name": name, "unit": unit, "meaning": meaning });
+    let mut out = vec![
+        col(
+            "run",
+            "",
+            "the run's index, from 0; it alone fixes the run's parameters and seeds".into(),
+        ),
+        col(
+            "point",
+            "",
+            "the grid point (the lists' values), from 0".into(),
+        ),
+        col(
+            "sample",
+            "",
+            "the random sample at that point, from 0".into(),
+        ),
+        col(
+            "seed_index",
+            "",
+            "the noise seed's number, from 0 (sensors.seed = the scenario's seed + seed_index)"
+                .into(),
+        ),
+    ];
+    for p in &meta.params {
+        out.push(col(p, param_unit(p), format!("the varied key `{p}`")));
+    }
+    out.push(col(
+        "outcome",
+        "",
+        "completed, fell, controller-failed, diverged, setup-error, panicked or crashed".into(),
+    ));
+    out.push(col(
+        "stayed_up",
+        "",
+        "true if the run completed (the robot did not fall)".into(),
+    ));
+    out.push(col(
+        "end_time",
+        "s",
+        "when the run ended early (the fall, failure or divergence); empty if it completed".into(),
+    ));
+    out.push(col("reason", "", "why it ended early, in words".into()));
+    for m in &meta.metrics {
+        out.push(col(&m.name, &m.unit, m.description.clone()));
+    }
+    serde_json::json!({ "columns": out })
+}
+
 fn push_text(out: &mut String, s: &str) {
     if s.contains([',', '"', '\n', '\r']) || s.starts_with(' ') || s.ends_with(' ') {
         out.push('"');
