@@ -196,6 +196,7 @@ fn a_bad_vary_names_the_key() {
         e.contains("--vary sensors.qd1_noise_rms=-1") && e.contains("must be ≥ 0"),
         "{e}"
     );
+    assert_eq!(e.matches("must be ≥ 0").count(), 1, "said once: {e}");
     assert!(!tmp("bad2").exists(), "nothing written for a bad sweep");
 }
 

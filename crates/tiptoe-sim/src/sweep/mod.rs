@@ -41,12 +41,13 @@ pub enum SweepError {
     #[error("{0}")]
     Spec(#[from] spec::SpecError),
     /// The scenario is bad, or a parameter makes it bad.
-    #[error("{context}{source}")]
+    // (the scenario's error is in the message, not a `source`: a chain would print it twice)
+    #[error("{context}{error}")]
     Scenario {
         /// Which parameter value, if one is to blame (`--vary servo.rate=-1: `).
         context: String,
         /// The scenario's error (it names the file and the key).
-        source: ScenarioError,
+        error: ScenarioError,
     },
     /// A sweep directory holds another sweep, or slices that do not fit together.
     #[error("{0}")]
@@ -186,7 +187,7 @@ impl Sweep {
     /// Read the scenario, check that every parameter value fits it (an error names the `--vary` key and
     /// value), and work out the columns and the hash. Nothing runs.
     pub fn prepare(def: SweepDef) -> Result<Sweep, SweepError> {
-        let scen = |context: String| move |source| SweepError::Scenario { context, source };
+        let scen = |context: String| move |error| SweepError::Scenario { context, error };
         let source = ScenarioSource::read(&def.scenario).map_err(scen(String::new()))?;
         let all_labels = source.labels();
         let labels: Vec<String> = if all_labels.is_empty() {
