@@ -24,7 +24,8 @@ pub struct RunSize {
     /// Columns of `trajectory.csv`.
     pub columns: usize,
     /// Controller ticks of sampled-data control: span × rate (0 for continuous control, whose
-    /// evaluations the integrator's step limit bounds).
+    /// evaluations the integrator's step limit bounds), plus the sensor noise's draws when it has
+    /// its own rate.
     pub ticks: f64,
     /// Samples the online preview filter integrates over the run: ticks × horizon / dt (0 without
     /// the online filter).
@@ -45,6 +46,11 @@ pub fn estimate(s: &Scenario) -> RunSize {
     let ticks = match (spec.servo.mode, spec.servo.rate) {
         (ServoMode::Sampled, Some(rate)) => (span * rate).ceil(),
         _ => 0.0,
+    };
+    // the sensor noise's draws, on their own clock, count as ticks
+    let ticks = match spec.sensors.noise_rate {
+        Some(r) if spec.sensors.qd1_noise_rms > 0.0 => ticks + (span * r).ceil(),
+        _ => ticks,
     };
     let f = &spec.controller.filter;
     let filter_samples = if matches!(f.kind, FilterKind::Online | FilterKind::OnlineVarying) {

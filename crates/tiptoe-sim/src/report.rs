@@ -239,7 +239,7 @@ pub fn outcome_text(o: &Outcome) -> String {
                 format_value(*t, "s")
             )
         }
-        Outcome::Diverged { t, reason } => {
+        Outcome::Diverged { t, reason, .. } => {
             format!(
                 "the simulation diverged at {} ({reason})",
                 format_value(*t, "s")

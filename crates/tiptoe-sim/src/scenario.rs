@@ -374,6 +374,11 @@ pub struct ServoSpec {
     /// Delay between sampling and applying the output (s); §5.5: a full period.
     #[serde(default)]
     pub delay: f64,
+    /// What the actuators hold before the first delayed output arrives: `"hold"` (the first tick's
+    /// output, as if the loop had been running before the start; the default) or `"zero"` (Simulink's
+    /// Transport Delay with initial output 0). See `tiptoe_sim::servo`.
+    #[serde(default)]
+    pub before_first_output: FirstOutput,
 }
 impl Default for ServoSpec {
     fn default() -> Self {
@@ -381,8 +386,20 @@ impl Default for ServoSpec {
             mode: ServoMode::Continuous,
             rate: None,
             delay: 0.0,
+            before_first_output: FirstOutput::Hold,
         }
     }
+}
+
+/// What a sampled servo's actuators hold before the first delayed output arrives.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, Default, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub enum FirstOutput {
+    /// The first tick's output.
+    #[default]
+    Hold,
+    /// Zero torque.
+    Zero,
 }
 
 /// Servo mode.
@@ -403,6 +420,10 @@ pub struct SensorSpec {
     /// RMS of white Gaussian noise on the q̇1 reading (deg/s); its integral goes into q1 (§5.5).
     #[serde(default)]
     pub qd1_noise_rms: f64,
+    /// Draws of that noise per second (Hz), held between draws; default: one per servo tick. Its
+    /// one-sided density is `qd1_noise_rms · √(2 / noise_rate)` (°/s/√Hz) over `noise_rate / 2` Hz.
+    #[serde(default)]
+    pub noise_rate: Option<f64>,
     /// Constant error of the q1 reading (rad), e.g. IMU drift (§5.3).
     #[serde(default)]
     pub q1_bias: f64,
@@ -1190,6 +1211,14 @@ impl Scenario {
                 "sensors.qd1_noise_rms",
                 "sensor noise needs sampled-data control (servo.mode = \"sampled\")".into(),
             ));
+        }
+        if let Some(r) = se.noise_rate {
+            if !(r > 0.0 && r.is_finite()) {
+                return Err(err(
+                    "sensors.noise_rate",
+                    format!("must be a positive number of Hz, got {r}"),
+                ));
+            }
         }
         if !se.q1_bias.is_finite() {
             return Err(err("sensors.q1_bias", "must be finite".into()));

@@ -3,13 +3,34 @@
 //! - **continuous**: the law's output is evaluated at every integrator stage on the sensed state (the
 //!   paper's Simulink runs), and its `update` runs at the start and after every accepted integrator
 //!   step;
-//! - **sampled**: at the tick times t0 + k T (T = 1/rate) the law's output is evaluated on the sensed
-//!   values and then its `update` runs once; the output reaches the actuators after a set delay and is
-//!   held (zero-order hold).
+//! - **sampled**: at the tick times t_k = t0 + k/rate (computed by [`SampleClock`] from k, so a tick meant
+//!   to fall on a command's breakpoint does) the law's output is evaluated on the sensed values and then
+//!   its `update` runs once; the output reaches the actuators after a set delay and is held
+//!   (zero-order hold).
 //!
-//! Sensors: a constant bias on q1, and (sampled only) Gaussian noise on q̇1 drawn once per tick, whose
-//! integral is the error of q1 (ChaCha8, seeded, so runs are reproducible). Actuators: each actuated
-//! joint's torque within -b q̇ ± τmax (a torque limit with viscous damping), with the saturation logged.
+//! # The conventions of the sampled loop
+//! - A tick at t_k reads the true state at t_k (plus the sensor errors at t_k) and the commands' right
+//!   limits at t_k: a segment that starts at t is in effect from t on, as Simulink's Step block ("the
+//!   final value for t ≥ step time"), so a tick on a breakpoint sees the new segment.
+//! - Its output acts from t_k + delay and is held until the next output acts. When the delay is a whole
+//!   number d of periods the arrival is computed as the tick time t_{k+d} (not t_k + delay, which rounds
+//!   to a time just off the grid), so an output arrives exactly when a later tick happens.
+//! - Before the first output arrives (the first `delay` seconds) the actuators hold the first tick's
+//!   output, as if the loop had been running at the initial state before t0
+//!   ([`BeforeFirstOutput::Hold`], the default). A run starts at rest in a state the loop is meant to
+//!   hold: zero torque there would be a kick that no running robot gets (for a robot whose joints need
+//!   torque to hold their pose, it sags for the delay). [`BeforeFirstOutput::Zero`] is Simulink's
+//!   Transport Delay with its default initial output of 0, for comparing with such models.
+//! - A trajectory row at exactly an event time (a tick, an output's arrival, a law's discontinuity)
+//!   shows the right side: the events at that time have been handled (see [`crate::sim`]).
+//!
+//! Sensors: a constant bias on q1, and (sampled only) Gaussian noise on q̇1 whose integral is the error of
+//! q1. The noise is piecewise constant, drawn at its own rate (by default the servo's, one draw per tick)
+//! on its own clock from t0; the q1 error is the exact integral of the q̇1 noise up to the reading. Drawn
+//! at rate f_n with RMS σ, the noise has a one-sided density σ √(2/f_n) (a datasheet's °/s/√Hz) over a
+//! bandwidth f_n / 2; the paper's 0.005 °/s/√Hz over 250 Hz is σ = 0.079 °/s drawn at 500 Hz
+//! (ChaCha8, seeded, so runs are reproducible). Actuators: each actuated joint's torque within
+//! -b q̇ ± τmax (a torque limit with viscous damping), with the saturation logged.
 //!
 //! The servo is generic over the law: it knows nothing of what is inside.
 #![allow(non_snake_case)]
@@ -17,6 +38,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
+use tiptoe_core::clock::SampleClock;
 use tiptoe_core::{ControlFailure, ControlLaw, Sensed};
 
 /// How the law is evaluated.
@@ -42,19 +64,85 @@ pub struct TorqueLimit {
     pub damping: f64,
 }
 
+/// What the actuators of a sampled servo with a delay hold before its first output arrives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum BeforeFirstOutput {
+    /// The first tick's output, as if the loop had been running at the initial state (the default;
+    /// see the module docs).
+    #[default]
+    Hold,
+    /// Zero torque (Simulink's Transport Delay with its default initial output).
+    Zero,
+}
+
 /// Everything about a servo.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ServoSettings {
     /// When the law is evaluated.
     pub timing: Timing,
+    /// Time of the first tick, and of the noise's first draw (s).
+    pub t0: f64,
+    /// What the actuators hold before the first delayed output arrives (sampled only).
+    pub before_first_output: BeforeFirstOutput,
     /// A constant error of the q1 reading (rad).
     pub q1_bias: f64,
-    /// RMS of the noise on the q̇1 reading (rad/s), drawn once per tick (sampled only).
+    /// RMS of the noise on the q̇1 reading (rad/s) (sampled only).
     pub qd1_noise_rms: f64,
+    /// Draws of the q̇1 noise per second (Hz); `None`: one per tick.
+    pub noise_rate: Option<f64>,
     /// Seed of the noise.
     pub seed: u64,
     /// One limit per actuated joint τ2..τn (None: unlimited).
     pub limits: Vec<Option<TorqueLimit>>,
+}
+
+/// The q̇1 noise of a sampled servo: piecewise constant, drawn at its own rate on its own clock, and its
+/// exact integral, the q1 error (see the module docs).
+struct GyroNoise {
+    /// RMS of each draw (rad/s).
+    sigma: f64,
+    clock: SampleClock,
+    /// Index of the next draw.
+    k: usize,
+    /// The current value (rad/s), drawn at `t_value` (s).
+    value: f64,
+    t_value: f64,
+    /// ∫ noise dt from t0 to `t_value` (rad).
+    integral: f64,
+    rng: ChaCha8Rng,
+}
+
+impl GyroNoise {
+    fn new(sigma: f64, t0: f64, rate: f64, seed: u64) -> Self {
+        GyroNoise {
+            sigma,
+            clock: SampleClock::new(t0, rate),
+            k: 0,
+            value: 0.0,
+            t_value: t0,
+            integral: 0.0,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    /// The errors of the (q1, q̇1) readings at t (rad, rad/s), drawing every value due by t. Times must
+    /// not decrease from call to call.
+    fn at(&mut self, t: f64) -> (f64, f64) {
+        if self.sigma == 0.0 {
+            return (0.0, 0.0);
+        }
+        loop {
+            let tk = self.clock.time(self.k);
+            if tk > t {
+                break;
+            }
+            self.integral += self.value * (tk - self.t_value);
+            self.t_value = tk;
+            self.value = self.sigma * gaussian(&mut self.rng);
+            self.k += 1;
+        }
+        (self.integral + self.value * (t - self.t_value), self.value)
+    }
 }
 
 /// The servo of a law (see the module docs). `n` joints, n - 1 actuated.
@@ -62,6 +150,10 @@ pub struct Servo<'l, L: ControlLaw + ?Sized> {
     law: &'l mut L,
     n: usize,
     timing: Timing,
+    /// The tick times (sampled only), and the index of the next tick.
+    clock: Option<SampleClock>,
+    k_tick: usize,
+    before_first_output: BeforeFirstOutput,
     limits: Vec<Option<TorqueLimit>>,
     /// The torque request the actuators hold now (sampled) or the current one (continuous), τ2..τn.
     tau_cmd: Vec<f64>,
@@ -70,11 +162,10 @@ pub struct Servo<'l, L: ControlLaw + ?Sized> {
     tau_applied: Vec<f64>,
     saturated: Vec<bool>,
     q1_bias: f64,
-    /// Sensor error in q1 from the integrated q̇1 noise (rad), and the current q̇1 noise (rad/s).
-    q1_drift: f64,
+    noise: GyroNoise,
+    /// The errors of the last reading: q1 (rad), q̇1 (rad/s).
+    q1_noise: f64,
     qd1_noise: f64,
-    sigma: f64,
-    rng: ChaCha8Rng,
     sensed_q: Vec<f64>,
     sensed_qd: Vec<f64>,
     /// The law's signals at its last output that drove the actuators.
@@ -90,19 +181,38 @@ impl<'l, L: ControlLaw + ?Sized> Servo<'l, L> {
     pub fn new(law: &'l mut L, settings: &ServoSettings) -> Self {
         let n = law.dof();
         let m = law.signal_names().len();
+        let clock = match settings.timing {
+            Timing::Continuous => None,
+            Timing::Sampled { rate, .. } => Some(SampleClock::new(settings.t0, rate)),
+        };
+        let noise_rate = settings
+            .noise_rate
+            .or(clock.map(|c| c.rate()))
+            .unwrap_or(1.0);
         Servo {
             n,
             timing: settings.timing,
+            clock,
+            k_tick: 0,
+            before_first_output: settings.before_first_output,
             limits: settings.limits.clone(),
             tau_cmd: vec![0.0; n - 1],
             tau_new: vec![0.0; n - 1],
             tau_applied: vec![0.0; n - 1],
             saturated: vec![false; n - 1],
             q1_bias: settings.q1_bias,
-            q1_drift: 0.0,
+            noise: GyroNoise::new(
+                if clock.is_some() {
+                    settings.qd1_noise_rms
+                } else {
+                    0.0
+                },
+                settings.t0,
+                noise_rate,
+                settings.seed,
+            ),
+            q1_noise: 0.0,
             qd1_noise: 0.0,
-            sigma: settings.qd1_noise_rms,
-            rng: ChaCha8Rng::seed_from_u64(settings.seed),
             sensed_q: vec![0.0; n],
             sensed_qd: vec![0.0; n],
             signals: vec![f64::NAN; m],
@@ -128,12 +238,9 @@ impl<'l, L: ControlLaw + ?Sized> Servo<'l, L> {
         self.timing == Timing::Continuous
     }
 
-    /// The control period (s) of a sampled servo.
-    pub fn period(&self) -> Option<f64> {
-        match self.timing {
-            Timing::Continuous => None,
-            Timing::Sampled { rate, .. } => Some(1.0 / rate),
-        }
+    /// The time of the next tick of a sampled servo (s).
+    pub fn next_tick(&self) -> Option<f64> {
+        self.clock.map(|c| c.time(self.k_tick))
     }
 
     /// The sensed state of the true state x = (q, q̇), into the servo's buffers.
@@ -141,7 +248,7 @@ impl<'l, L: ControlLaw + ?Sized> Servo<'l, L> {
         let n = self.n;
         self.sensed_q.copy_from_slice(&x[..n]);
         self.sensed_qd.copy_from_slice(&x[n..]);
-        self.sensed_q[0] += self.q1_bias + self.q1_drift;
+        self.sensed_q[0] += self.q1_bias + self.q1_noise;
         self.sensed_qd[0] += self.qd1_noise;
     }
 
@@ -189,29 +296,40 @@ impl<'l, L: ControlLaw + ?Sized> Servo<'l, L> {
         self.law.update(&s, t - t_old)
     }
 
-    /// A tick of the sampled servo at t: draw the sensor noise, evaluate the law, update it, and send
-    /// its output on its way to the actuators.
-    pub fn tick(&mut self, t: f64, x: &[f64]) -> Result<(), ControlFailure> {
-        let Timing::Sampled { rate, delay } = self.timing else {
+    /// The tick of a sampled servo due at t (within `eps`), if one is: read the sensors at the tick's
+    /// time, evaluate the law there, update it, and send its output on its way to the actuators. The
+    /// tick's time is the clock's t_k, not `t` (the loop's time may differ from it by rounding).
+    pub fn tick_if_due(&mut self, t: f64, eps: f64, x: &[f64]) -> Result<(), ControlFailure> {
+        let (Some(clock), Timing::Sampled { rate, delay }) = (self.clock, self.timing) else {
             return Ok(());
         };
-        let period = 1.0 / rate;
-        if self.sigma > 0.0 {
-            let z = gaussian(&mut self.rng);
-            self.qd1_noise = self.sigma * z;
-            self.q1_drift += self.qd1_noise * period;
+        let k = self.k_tick;
+        let tk = clock.time(k);
+        if tk > t + eps {
+            return Ok(());
         }
-        self.output(t, x)?;
+        self.k_tick += 1;
+        (self.q1_noise, self.qd1_noise) = self.noise.at(tk);
+        self.output(tk, x)?;
         let s = Sensed {
-            t,
+            t: tk,
             q: &self.sensed_q,
             qd: &self.sensed_qd,
         };
         self.updates += 1;
-        self.law.update(&s, period)?;
+        self.law.update(&s, 1.0 / clock.rate())?;
         if delay > 0.0 {
             // the output reaches the actuators after the delay; until then the previous one is held
-            self.pending.push_back((t + delay, self.tau_new.clone()));
+            let periods = delay * rate;
+            let arrival = if (periods - periods.round()).abs() <= 1e-9 * periods.max(1.0) {
+                clock.time(k + periods.round() as usize)
+            } else {
+                tk + delay
+            };
+            self.pending.push_back((arrival, self.tau_new.clone()));
+            if k == 0 && self.before_first_output == BeforeFirstOutput::Hold {
+                self.tau_cmd.copy_from_slice(&self.tau_new);
+            }
         } else {
             self.tau_cmd.copy_from_slice(&self.tau_new);
         }

@@ -16,8 +16,9 @@
 
 use crate::ode::{Control, Dopri5Settings, Integrator, OdeSystem, Outcome as OdeOutcome, Stats};
 use crate::plant::{FallWatch, Plant, TreePlant};
-use crate::scenario::{Scenario, ServoMode};
-use crate::servo::{Servo, ServoSettings, Timing, TorqueLimit};
+use crate::scenario::{FirstOutput, Scenario, ServoMode};
+use crate::servo::{BeforeFirstOutput, Servo, ServoSettings, Timing, TorqueLimit};
+use tiptoe_core::clock::SampleClock;
 use crate::trajectory::Trajectory;
 use serde::Serialize;
 use tiptoe_core::{balanced_q1, ControlFailure, ControlLaw, Workspace};
@@ -44,11 +45,53 @@ pub enum Outcome {
     },
     /// The state became non-finite or the integrator could not continue.
     Diverged {
-        /// When (s).
+        /// When: the time of the last good state (s).
         t: f64,
-        /// What the integrator reported.
+        /// Why, as data.
+        cause: DivergeCause,
+        /// Why, for people.
         reason: String,
     },
+}
+
+/// Why a run diverged (see [`Outcome::Diverged`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DivergeCause {
+    /// The tolerance could not be met without a step below the smallest the integrator takes (e.g. a
+    /// closed loop with poles far faster than the run's time scale: stiff).
+    StepSizeTooSmall,
+    /// The state or its derivative became infinite or NaN.
+    NonFinite,
+    /// The integrator took its largest number of steps in one piece.
+    TooManySteps,
+    /// The joint-space inertia matrix H is singular (the reason names the joint and body, e.g. a
+    /// massless leaf body).
+    SingularMassMatrix,
+    /// The integrator refused its settings.
+    IntegratorInput,
+}
+
+impl DivergeCause {
+    /// A sentence for people about a divergence at t (s).
+    pub fn describe(self, t: f64) -> String {
+        match self {
+            DivergeCause::StepSizeTooSmall => format!(
+                "the integrator could not meet its tolerance without a step too small to take at t = \
+                 {t} s (a stiff closed loop: poles far faster than the run, or a state leaving its \
+                 range)"
+            ),
+            DivergeCause::NonFinite => {
+                format!("the state or its derivative became infinite or NaN after t = {t} s")
+            }
+            DivergeCause::TooManySteps => format!(
+                "the integrator took its largest number of steps before t = {t} s (a stiff or \
+                 chattering closed loop; loosen integrator.rel_tol or abs_tol)"
+            ),
+            DivergeCause::SingularMassMatrix => format!("the inertia matrix is singular at t = {t} s"),
+            DivergeCause::IntegratorInput => "the integrator refused its settings".into(),
+        }
+    }
 }
 
 impl Outcome {
@@ -177,8 +220,14 @@ fn servo_settings(s: &Scenario) -> ServoSettings {
                 delay: spec.servo.delay,
             },
         },
+        t0: spec.time.start,
+        before_first_output: match spec.servo.before_first_output {
+            FirstOutput::Hold => BeforeFirstOutput::Hold,
+            FirstOutput::Zero => BeforeFirstOutput::Zero,
+        },
         q1_bias: spec.sensors.q1_bias,
         qd1_noise_rms: spec.sensors.qd1_noise_rms.to_radians(),
+        noise_rate: spec.sensors.noise_rate,
         seed: spec.sensors.seed,
         limits,
     }
@@ -207,19 +256,18 @@ pub fn initial_state(s: &Scenario) -> Result<Vec<f64>, tiptoe_core::Error> {
     Ok(x0)
 }
 
-/// The next event strictly after t (see the module docs): the next servo tick (`t0 + k_next T`), a
-/// delayed output's arrival, the law's next discontinuity, or the end.
-fn next_event<L: ControlLaw + ?Sized>(
-    servo: &Servo<'_, L>,
-    t: f64,
-    next_tick: f64,
-    t1: f64,
-) -> f64 {
-    let mut t_next = next_tick.min(t1);
-    if let Some(ta) = servo.next_arrival() {
-        t_next = t_next.min(ta);
-    }
-    if let Some(te) = servo.law().next_event_after(t) {
+/// The next event strictly after t (see the module docs): the servo's next tick, a delayed output's
+/// arrival, the law's next discontinuity, or the end.
+fn next_event<L: ControlLaw + ?Sized>(servo: &Servo<'_, L>, t: f64, t1: f64) -> f64 {
+    let mut t_next = t1;
+    for te in [
+        servo.next_tick(),
+        servo.next_arrival(),
+        servo.law().next_event_after(t),
+    ]
+    .into_iter()
+    .flatten()
+    {
         t_next = t_next.min(te);
     }
     t_next
@@ -269,9 +317,6 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
     let spec = &s.spec;
     let (t0, t1) = (spec.time.start, spec.time.end);
     let mut servo = Servo::new(law, &servo_settings(s));
-    // sampled: one integration per control period; continuous: one over the whole span
-    let checkpoint = servo.period().unwrap_or(t1 - t0);
-    let sampled = !servo.is_continuous();
     let ig = &spec.integrator;
     let mut ode = Integrator::new(
         ig.method,
@@ -291,12 +336,12 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
 
     let cols = columns(plant, servo.law());
     let mut traj = Trajectory::new(cols.clone());
-    let dt_out = spec.time.output_dt;
+    // output rows at t0 + k dt, computed from k (as the ticks), so a row meant for an event time is at it
+    let out_clock = SampleClock::from_period(t0, spec.time.output_dt);
     let mut next_out_k: usize = 0;
     let mut x = x0;
     let mut outcome = Outcome::Completed;
     let mut t = t0;
-    let mut k_tick: usize = 0;
     let eps = 1e-12 * (1.0 + t1.abs());
     let mut buf = vec![0.0; 2 * n];
     let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
@@ -316,25 +361,31 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
             Tc_filter: f64::NAN,
         });
     }
-    while t < t1 - eps {
+    loop {
         // events at t: delayed outputs arrive, the law's discontinuities, a servo tick
         servo.deliver(t, eps);
-        if let Err(e) = servo.law_mut().cross_event(t) {
-            outcome = fail(t, e);
-            break;
-        }
-        let t_tick = t0 + k_tick as f64 * checkpoint;
-        if sampled && t_tick <= t + eps {
-            if let Err(e) = servo.tick(t, &x) {
+        if t < t1 - eps {
+            if let Err(e) = servo.law_mut().cross_event(t) {
+                outcome = fail(t, e);
+                break;
+            }
+            if let Err(e) = servo.tick_if_due(t, eps, &x) {
                 outcome = fail(t, e);
                 break;
             }
         }
-        while t0 + k_tick as f64 * checkpoint <= t + eps {
-            k_tick += 1;
+        // a row at this event time shows its right side: after the events
+        let to = out_clock.time(next_out_k);
+        if (to - t).abs() <= eps {
+            rows.push((to, x.clone()));
+            next_out_k += 1;
         }
-        // integrate to the next event
-        let t_next = next_event(&servo, t, t0 + k_tick as f64 * checkpoint, t1);
+        if t >= t1 - eps {
+            flush_rows(plant, &mut servo, &mut rows, &mut row, &mut traj);
+            break;
+        }
+        // integrate to the next event; the rows strictly before it come from the steps' interpolants
+        let t_next = next_event(&servo, t, t1);
         let mut lp = ClosedLoop {
             plant: &mut *plant,
             servo: &mut servo,
@@ -346,8 +397,8 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
         };
         let res = ode.integrate(&mut lp, t, t_next, &mut x, |step| {
             loop {
-                let to = t0 + next_out_k as f64 * dt_out;
-                if to > step.t_new() + 1e-12 || to > t1 + 1e-12 {
+                let to = out_clock.time(next_out_k);
+                if to > step.t_new() + 1e-12 || to >= t_next - eps {
                     break;
                 }
                 if step.interpolate(to.max(step.t_old()), &mut buf).is_ok() {
@@ -366,6 +417,19 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
         let diverged = lp.diverged.take();
         drop(lp);
         flush_rows(plant, &mut servo, &mut rows, &mut row, &mut traj);
+        let integrator_stop = |t_ode: f64, cause: DivergeCause| match (&failure, &diverged) {
+            (Some((te, e)), _) => fail(*te, e.clone()),
+            (None, Some((te, why))) => Outcome::Diverged {
+                t: *te,
+                cause: DivergeCause::SingularMassMatrix,
+                reason: why.clone(),
+            },
+            (None, None) => Outcome::Diverged {
+                t: t_ode,
+                reason: cause.describe(t_ode),
+                cause,
+            },
+        };
         match res {
             Ok(OdeOutcome::Completed) => {}
             Ok(OdeOutcome::Stopped { t }) => {
@@ -373,20 +437,22 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
                 outcome = Outcome::Fell { t: tf, reason };
                 break;
             }
-            Ok(other) => {
-                outcome = match (failure, diverged) {
-                    (Some((te, e)), _) => fail(te, e),
-                    (None, Some((te, why))) => Outcome::Diverged { t: te, reason: why },
-                    (None, None) => Outcome::Diverged {
-                        t: t_next,
-                        reason: format!("{other:?}"),
-                    },
-                };
+            Ok(OdeOutcome::StepSizeTooSmall { t }) => {
+                outcome = integrator_stop(t, DivergeCause::StepSizeTooSmall);
+                break;
+            }
+            Ok(OdeOutcome::NonFinite { t }) => {
+                outcome = integrator_stop(t, DivergeCause::NonFinite);
+                break;
+            }
+            Ok(OdeOutcome::TooManySteps { t }) => {
+                outcome = integrator_stop(t, DivergeCause::TooManySteps);
                 break;
             }
             Err(e) => {
                 outcome = Outcome::Diverged {
                     t,
+                    cause: DivergeCause::IntegratorInput,
                     reason: e.to_string(),
                 };
                 break;
