@@ -18,9 +18,9 @@ use crate::ode::{Control, Dopri5Settings, Integrator, OdeSystem, Outcome as OdeO
 use crate::plant::{FallWatch, Plant, TreePlant};
 use crate::scenario::{FirstOutput, Scenario, ServoMode};
 use crate::servo::{BeforeFirstOutput, Servo, ServoSettings, Timing, TorqueLimit};
-use tiptoe_core::clock::SampleClock;
 use crate::trajectory::Trajectory;
 use serde::Serialize;
+use tiptoe_core::clock::SampleClock;
 use tiptoe_core::{balanced_q1, ControlFailure, ControlLaw, Workspace};
 
 /// How a run ended.

@@ -43,9 +43,15 @@ fn at(r: &RunResult, name: &str, t: f64) -> f64 {
 }
 
 fn max_diff(a: &RunResult, b: &RunResult, name: &str) -> f64 {
-    let (x, y) = (a.trajectory.col(name).unwrap(), b.trajectory.col(name).unwrap());
+    let (x, y) = (
+        a.trajectory.col(name).unwrap(),
+        b.trajectory.col(name).unwrap(),
+    );
     assert_eq!(a.trajectory.t(), b.trajectory.t());
-    x.iter().zip(y).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max)
+    x.iter()
+        .zip(y)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Issue 14: the ramp starts at t = 1.0, on a tick. The tick at 1.0 must see the ramp (its right
@@ -78,7 +84,10 @@ fn a_tick_on_a_breakpoint_sees_the_new_segment() {
         for name in ["q1", "q2", "qd2", "tau_cmd2"] {
             let d = max_diff(a, b, name);
             let tol = if name == "tau_cmd2" { 1e-2 } else { 1e-5 };
-            assert!(d < tol, "{on}: {name} differs by {d} from the run whose ramp starts 1e-9 s earlier");
+            assert!(
+                d < tol,
+                "{on}: {name} differs by {d} from the run whose ramp starts 1e-9 s earlier"
+            );
         }
     }
 }
@@ -92,7 +101,10 @@ fn before_the_first_output_the_actuators_hold_the_first_ticks_output() {
     let runs = run_fixture("first-output.toml");
     let (hold, zero) = (result(&runs, "hold"), result(&runs, "zero"));
     let first = at(hold, "tau_cmd2", 0.0);
-    assert!(first.abs() > 1e-3, "holding the bent elbow needs a torque, got {first}");
+    assert!(
+        first.abs() > 1e-3,
+        "holding the bent elbow needs a torque, got {first}"
+    );
     for t in [0.0, 0.005, 0.01, 0.015] {
         assert_eq!(at(hold, "tau_cmd2", t), first, "hold, t = {t}");
         assert_eq!(at(zero, "tau_cmd2", t), 0.0, "zero, t = {t}");
@@ -102,5 +114,50 @@ fn before_the_first_output_the_actuators_hold_the_first_ticks_output() {
     // held: the robot stays at rest to the accuracy of the balance; zero: the elbow has moved
     let q2_hold = (at(hold, "q2", 0.02) - 0.5).abs();
     let q2_zero = (at(zero, "q2", 0.02) - 0.5).abs();
-    assert!(q2_zero > 100.0 * q2_hold.max(1e-9), "hold {q2_hold}, zero {q2_zero}");
+    assert!(
+        q2_zero > 100.0 * q2_hold.max(1e-9),
+        "hold {q2_hold}, zero {q2_zero}"
+    );
+}
+
+/// A diverged run reports the time of its last good state and its cause as data (issue 8): Fig 5's
+/// scenario with all four poles at -1e5 rad/s is too stiff for the adaptive integrator, which runs out
+/// of steps a few ms after the start, not at the end of the run.
+#[test]
+fn a_diverged_run_reports_when_and_why() {
+    use tiptoe_sim::overrides::Override;
+    use tiptoe_sim::sim::DivergeCause;
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/fig05-tracking.toml");
+    let ov = [
+        Override::parse("controller.poles=-1e5,-1e5,-1e5,-1e5").unwrap(),
+        Override::parse("controller.zeros=").unwrap(),
+    ];
+    let set = ScenarioSet::load_with(path, &ov).unwrap_or_else(|e| panic!("{e}"));
+    let run = run_set(&set, false).unwrap_or_else(|e| panic!("{e}"));
+    let r = &run.variants[0].result;
+    match &r.outcome {
+        Outcome::Diverged { t, cause, reason } => {
+            assert!(
+                *t > -2.0 && *t < -1.9,
+                "diverged at {t}, the run starts at -2"
+            );
+            assert!(
+                matches!(
+                    cause,
+                    DivergeCause::TooManySteps | DivergeCause::StepSizeTooSmall
+                ),
+                "{cause:?}"
+            );
+            assert!(reason.contains(&format!("{t}")), "{reason}");
+            // the trajectory ends where the run did
+            let last = *r.trajectory.t().last().unwrap();
+            assert!(
+                last <= *t + 1e-12,
+                "a row at {last} after the divergence at {t}"
+            );
+            assert_eq!(r.outcome.end_time(), Some(*t));
+        }
+        other => panic!("expected a divergence, got {other:?}"),
+    }
 }
