@@ -7,7 +7,8 @@
 
 use tiptoe_core::command::{CommandSpec, Segment};
 use tiptoe_core::controllers::conformance::{
-    check_allocation_free, check_output_is_pure, check_update_ignores_output, CountingAllocator,
+    check_allocation_free, check_failure_leaves_tau, check_output_is_pure,
+    check_update_ignores_output, CountingAllocator,
 };
 use tiptoe_core::design::{MotionGains, PoleSet, ZeroSet};
 use tiptoe_core::{
@@ -136,6 +137,82 @@ fn blend_output_is_pure() {
     for kind in [FilterKind::Online, FilterKind::Exact] {
         pure_along(&mut blend(kind));
     }
+}
+
+#[test]
+fn a_failed_output_writes_no_torque_and_the_law_goes_on() {
+    let v = states();
+    let s = sensed(&v);
+    for kind in [FilterKind::Online, FilterKind::Exact] {
+        check_failure_leaves_tau(&mut law(kind, None), &s[3]).unwrap();
+        check_failure_leaves_tau(&mut blend(kind), &s[3]).unwrap();
+    }
+}
+
+/// Settings that could only fail later are refused when the law is made, naming the setting.
+#[test]
+fn settings_are_checked_when_the_law_is_made() {
+    let m = model("triple-pendulum.toml");
+    let good = FeatherstoneSettings {
+        poles: PoleSet::parse("-1/Tc,-20,-20,-20").unwrap(),
+        zeros: ZeroSet::parse("-20,-20").unwrap(),
+        motion: MotionGains::parse("-20,-20").unwrap(),
+        schedule: GainSchedule::EveryTick,
+        drift: None,
+        keep_y2_from: None,
+    };
+    let cases: Vec<(FeatherstoneSettings, &str)> = vec![
+        (
+            FeatherstoneSettings {
+                drift: Some(DriftCompensation {
+                    rate: f64::NAN,
+                    dt: 1e-3,
+                }),
+                ..good.clone()
+            },
+            "drift.rate",
+        ),
+        (
+            FeatherstoneSettings {
+                drift: Some(DriftCompensation { rate: 0.3, dt: 0.0 }),
+                ..good.clone()
+            },
+            "drift.dt",
+        ),
+        (
+            FeatherstoneSettings {
+                motion: MotionGains {
+                    kp: f64::INFINITY,
+                    kd: 40.0,
+                },
+                ..good.clone()
+            },
+            "motion",
+        ),
+        (
+            FeatherstoneSettings {
+                keep_y2_from: Some(f64::NAN),
+                ..good.clone()
+            },
+            "keep_y2_from",
+        ),
+        (
+            FeatherstoneSettings {
+                schedule: GainSchedule::Fixed {
+                    q: vec![0.0, f64::NAN, 0.0],
+                },
+                ..good.clone()
+            },
+            "q2",
+        ),
+    ];
+    for (settings, names) in cases {
+        let e = Featherstone::new(m.clone(), plan(&m, FilterKind::Exact), &settings)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(names), "{names}: {e}");
+    }
+    assert!(Featherstone::new(m.clone(), plan(&m, FilterKind::Exact), &good).is_ok());
 }
 
 #[test]

@@ -3,9 +3,12 @@
 //! equal to the designed ones, the Fig 12 step brought home, and the derivations' identities.
 #![allow(non_snake_case)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use tiptoe_core::command::Command;
 use tiptoe_core::controllers::azad2016::{Azad2016, Azad2016Settings};
+use tiptoe_core::controllers::conformance::{
+    check_allocation_free, check_failure_leaves_tau, check_output_is_pure,
+    check_update_ignores_output, CountingAllocator,
+};
 use tiptoe_core::controllers::grizzle2005::{Grizzle2005, Grizzle2005Settings};
 use tiptoe_core::controllers::lqr::{design_at, Lqr, LqrSettings};
 use tiptoe_core::design::{ramp_tracking_alpha1, PoleSet};
@@ -13,26 +16,8 @@ use tiptoe_core::{
     balanced_q1, forward_dynamics, Balance, BalanceMotion, ControlLaw, Model, Sensed, Workspace,
 };
 
-/// Counts the allocations of the current thread only (tests run in parallel threads).
-struct Counting;
-thread_local! {
-    static ALLOCS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        System.alloc(l)
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        System.dealloc(p, l)
-    }
-}
 #[global_allocator]
-static COUNTING: Counting = Counting;
-
-fn allocs() -> usize {
-    ALLOCS.with(|c| c.get())
-}
+static ALLOC: CountingAllocator = CountingAllocator::new();
 
 fn table1() -> Model {
     Model::from_file(format!(
@@ -57,27 +42,40 @@ fn laws(m: &Model, c: &Command) -> Vec<Box<dyn ControlLaw>> {
     ]
 }
 
+/// Sensed states of the Table 1 double pendulum around Fig 12's step (t from -0.05 to 0.05 s at 1 kHz,
+/// the robot leaning and moving a little about the start pose).
+fn states() -> Vec<(f64, [f64; 2], [f64; 2])> {
+    (0..100)
+        .map(|k| {
+            let t = -0.05 + k as f64 * 1e-3;
+            let s = (9.0 * t).sin();
+            (
+                t,
+                [0.05 + 0.02 * s, -0.4 + 0.1 * s],
+                [0.3 * s, -1.2 + 0.5 * s],
+            )
+        })
+        .collect()
+}
+
+/// The conformance checks every law passes (`controllers::conformance`): output pure at every state,
+/// update blind to extra outputs, a control period allocation-free, and a failed output writes no
+/// torque and leaves the law able to go on.
 #[test]
-fn output_is_pure_and_allocation_free() {
+fn the_rivals_pass_the_conformance_checks() {
     let m = table1();
-    for mut law in laws(&m, &fig12_step()) {
-        let (q, qd) = ([0.05, -0.4], [0.3, -1.2]);
-        let s = Sensed {
-            t: 0.01,
-            q: &q,
-            qd: &qd,
-        };
-        let mut tau = [0.0];
-        let mut sig = vec![0.0; law.signal_names().len()];
-        law.output(&s, &mut tau, &mut sig).unwrap();
-        let (tau1, sig1) = (tau, sig.clone());
-        let before = allocs();
-        law.output(&s, &mut tau, &mut sig).unwrap();
-        let during = allocs() - before;
-        assert_eq!(during, 0, "{}: output allocated {during} times", law.kind());
-        assert_eq!(tau, tau1, "{}: output twice differs", law.kind());
-        assert_eq!(sig, sig1, "{}: signals twice differ", law.kind());
-        assert!(tau[0].is_finite());
+    let v = states();
+    let s: Vec<Sensed> = v.iter().map(|(t, q, qd)| Sensed { t: *t, q, qd }).collect();
+    for k in 0..laws(&m, &fig12_step()).len() {
+        let make = || laws(&m, &fig12_step()).swap_remove(k);
+        let mut law = make();
+        for si in &s {
+            check_output_is_pure(&mut *law, si).unwrap();
+            law.update(si, 1e-3).unwrap();
+        }
+        check_failure_leaves_tau(&mut *make(), &s[10]).unwrap();
+        check_update_ignores_output(make, &s, 1e-3).unwrap();
+        check_allocation_free(&mut *make(), &s, 1e-3, &ALLOC).unwrap();
     }
 }
 

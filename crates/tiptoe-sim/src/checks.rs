@@ -132,6 +132,22 @@ pub fn check_set(set: &ScenarioSet) -> Result<(), ScenarioError> {
         }
     }
 
+    // animations: NAME.gif and NAME.html each (no other output has those extensions)
+    let mut anims: HashMap<&str, usize> = HashMap::new();
+    for (k, a) in base.animation.iter().enumerate() {
+        let key = format!("animation[{k}].name");
+        check_file_name(&a.name).map_err(|r| err(key.clone(), r))?;
+        if let Some(j) = anims.insert(a.name.as_str(), k) {
+            return Err(err(
+                key,
+                format!(
+                    "{:?} is also the name of animation[{j}]: both would write {0}.gif and {0}.html",
+                    a.name
+                ),
+            ));
+        }
+    }
+
     // references: every series' signal, highlight, style and variant, and every strip's variant
     // the columns the first variant's plant and law write (a law that cannot be built is reported by
     // the run itself, with its own cause)

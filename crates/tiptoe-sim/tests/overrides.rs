@@ -32,7 +32,8 @@ fn overrides_land_on_every_variant_and_are_recorded() {
         "controller.poles=-1/Tc,-15,-15,-15",
     ]);
     let s = ScenarioSet::load_with(scenario("fig10-fig11-servo-noise-saturation"), &ov).unwrap();
-    assert_eq!(s.variants.len(), 12); // q2 fast, q2 slow, and each again with seeds 1-5
+    // q2 fast, q2 slow, each again with seeds 1-5, and with seeds 1-5 at the paper's noise density
+    assert_eq!(s.variants.len(), 22);
     for v in &s.variants {
         let sp = &v.spec;
         assert_eq!(sp.servo.rate, Some(100.0));

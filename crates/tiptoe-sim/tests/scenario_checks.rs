@@ -98,6 +98,13 @@ fn names_that_collide_on_disk_are_refused_naming_both() {
     // a plot name that is a path
     let e = err(&with(&plot("../p")));
     assert_has(&e, &["plot[0].name", "'/'"]);
+    // two animations with one name, and an animation name that is a path
+    let anim = |name: &str| format!("[[animation]]\nname = \"{name}\"\n");
+    let e = err(&with(&format!("{}{}", anim("a"), anim("a"))));
+    assert_has(&e, &["animation[1].name", "animation[0]", "a.gif"]);
+    let e = err(&with(&anim("../a")));
+    assert_has(&e, &["animation[0].name", "'/'"]);
+    assert!(load(&with(&format!("{}{}", anim("a"), anim("b")))).is_ok());
 }
 
 #[test]

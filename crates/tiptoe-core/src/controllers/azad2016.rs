@@ -123,9 +123,10 @@ impl ControlLaw for Azad2016 {
         let L_d = c.qd / b.Y1;
         let Lddd = k.kdd * b.Ldd + k.kd * b.Ld + k.kL * (b.L - L_d) + k.kq * (s.q[1] - c.q);
         let (_, _, tau2) = eq34_two_link(&self.ws, self.model.gravity, Lddd);
+        check_output(&[tau2])?;
         tau[0] = tau2;
         signals[0] = L_d;
         signals[1] = Lddd;
-        check_output(tau)
+        Ok(())
     }
 }

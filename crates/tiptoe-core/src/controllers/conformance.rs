@@ -6,7 +6,10 @@
 //! - [`check_update_ignores_output`]: a law's state after `update` does not depend on how often `output`
 //!   was called before it (a continuous servo calls it at every integrator stage, rejected ones too);
 //! - [`check_allocation_free`]: neither `output` nor `update` touches the heap once the law is built,
-//!   counted by a [`CountingAllocator`] that the test binary installs as its global allocator.
+//!   counted by a [`CountingAllocator`] that the test binary installs as its global allocator;
+//! - [`check_failure_leaves_tau`]: a failed `output` (a NaN or infinite reading, or a torque that
+//!   overflows) writes nothing into `tau`, and the law goes on: the next good call gives what it gives
+//!   without the failure.
 //!
 //! Each returns `Err` with a message naming the first difference, so a test can `unwrap` it.
 #![allow(non_snake_case)]
@@ -123,6 +126,79 @@ pub fn check_update_ignores_output<L: ControlLaw>(
                 quiet.kind()
             ));
         }
+    }
+    Ok(())
+}
+
+/// At the good state `s`, `output` succeeds; then calls that must fail (q1 NaN, q̇2 infinite) and one
+/// that may (q̇1 = 1e200, whose torque overflows) must leave a sentinel in `tau` untouched when they
+/// fail and give only finite torques when they succeed; then `output` at `s` again must equal the first
+/// output bit for bit (the failures left nothing behind).
+pub fn check_failure_leaves_tau(law: &mut dyn ControlLaw, s: &Sensed) -> Result<(), String> {
+    let first = output_of(law, s);
+    if let Err(e) = &first {
+        return Err(format!(
+            "{}: output at the good state failed: {e}",
+            law.kind()
+        ));
+    }
+    let n = law.dof();
+    let sentinel = 12345.678;
+    let mut tau = vec![sentinel; n - 1];
+    let mut sig = vec![0.0; law.signal_names().len()];
+    let bad: [(&str, usize, bool, f64, bool); 3] = [
+        ("q1 = NaN", 0, false, f64::NAN, true),
+        ("q̇2 = inf", 1, true, f64::INFINITY, true),
+        ("q̇1 = 1e200", 0, true, 1e200, false),
+    ];
+    for (what, j, velocity, value, must_fail) in bad {
+        let (mut q, mut qd) = (s.q.to_vec(), s.qd.to_vec());
+        if velocity {
+            qd[j] = value;
+        } else {
+            q[j] = value;
+        }
+        tau.fill(sentinel);
+        let r = law.output(
+            &Sensed {
+                t: s.t,
+                q: &q,
+                qd: &qd,
+            },
+            &mut tau,
+            &mut sig,
+        );
+        match r {
+            Err(_) if tau.iter().any(|&x| x.to_bits() != sentinel.to_bits()) => {
+                return Err(format!(
+                    "{}: the failed output at {what} wrote τ = {tau:?} into the caller's buffer",
+                    law.kind()
+                ))
+            }
+            Err(_) => {}
+            Ok(()) if must_fail => {
+                return Err(format!(
+                    "{}: output at {what} succeeded with τ = {tau:?}",
+                    law.kind()
+                ))
+            }
+            Ok(()) if tau.iter().any(|x| !x.is_finite()) => {
+                return Err(format!(
+                    "{}: output at {what} returned Ok with τ = {tau:?}",
+                    law.kind()
+                ))
+            }
+            Ok(()) => {}
+        }
+    }
+    let again = output_of(law, s);
+    if !same(&first, &again) {
+        return Err(format!(
+            "{}: after the failures the output at the good state changed:\n  before {}\n  after  {}",
+            law.kind(),
+            describe(&first),
+            describe(&again)
+        ));
     }
     Ok(())
 }

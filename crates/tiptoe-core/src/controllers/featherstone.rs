@@ -101,6 +101,60 @@ pub struct FeatherstoneSettings {
     pub keep_y2_from: Option<f64>,
 }
 
+impl FeatherstoneSettings {
+    /// Check what the parsers of the pole and zero sets cannot: the motion gains finite and stable
+    /// (kp, kd > 0), a drift compensation with a finite positive rate and period, a finite
+    /// `keep_y2_from`. The error names the setting.
+    pub fn check(&self) -> Result<()> {
+        let bad = |what: &str, reason: String| Error::InvalidState {
+            what: format!("featherstone-2017 controller setting {what}"),
+            reason,
+        };
+        let MotionGains { kp, kd } = self.motion;
+        if !(kp.is_finite() && kd.is_finite() && kp > 0.0 && kd > 0.0) {
+            return Err(bad(
+                "motion",
+                format!("the gains kp = {kp} 1/s², kd = {kd} 1/s must be finite and > 0 (stable)"),
+            ));
+        }
+        if let Some(d) = self.drift {
+            if !(d.rate.is_finite() && d.rate > 0.0) {
+                return Err(bad(
+                    "drift.rate",
+                    format!("must be a finite rate > 0 (1/s), got {}", d.rate),
+                ));
+            }
+            if !(d.dt.is_finite() && d.dt > 0.0) {
+                return Err(bad(
+                    "drift.dt",
+                    format!("must be a finite control period > 0 (s), got {}", d.dt),
+                ));
+            }
+        }
+        if let Some(t) = self.keep_y2_from {
+            if !t.is_finite() {
+                return Err(bad(
+                    "keep_y2_from",
+                    format!("must be a finite time (s), got {t}"),
+                ));
+            }
+        }
+        if let GainSchedule::Fixed { q } = &self.schedule {
+            if let Some(j) = q.iter().position(|x| !x.is_finite()) {
+                return Err(bad(
+                    "schedule",
+                    format!(
+                        "the gain-design configuration's q{} = {} is not finite",
+                        j + 1,
+                        q[j]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// IMU drift compensation (beyond the paper, which suggests using "the steady-state error in the robot's
 /// tracking response as a measure of the drift", §5.3).
 ///
@@ -250,6 +304,8 @@ pub struct Featherstone {
     balance_ok: bool,
     cache: Cache,
     q_corrected: Vec<f64>,
+    /// τ2..τn before they are handed out (all finite, or none is written).
+    tau_out: Vec<f64>,
     y: Vec<f64>,
     yd: Vec<f64>,
     ydd: Vec<f64>,
@@ -274,8 +330,11 @@ impl std::fmt::Debug for Featherstone {
 }
 
 impl Featherstone {
-    /// A controller with its own model of the robot and its plan (built with the same model).
+    /// A controller with its own model of the robot and its plan (built with the same model). Every
+    /// setting is checked here (finite gains, a positive drift rate and period, ...), so that a law
+    /// that was made cannot fail later for a reason it could have named at the start.
     pub fn new(model: Model, plan: Plan, settings: &FeatherstoneSettings) -> Result<Featherstone> {
+        settings.check()?;
         let n = model.dof();
         if plan.len() + 1 != n {
             return Err(Error::InvalidState {
@@ -347,6 +406,7 @@ impl Featherstone {
                 crossed: 0,
             },
             q_corrected: vec![0.0; n],
+            tau_out: vec![0.0; n - 1],
             y: vec![0.0; n - 1],
             yd: vec![0.0; n - 1],
             ydd: vec![0.0; n - 1],
@@ -628,14 +688,16 @@ impl Featherstone {
             &self.balance,
             &demand,
             self.path,
-            tau,
+            &mut self.tau_out,
         );
-        if let Some(k) = tau.iter().position(|t| !t.is_finite()) {
+        if let Some(k) = self.tau_out.iter().position(|t| !t.is_finite()) {
             return Err(ControlFailure::NonFiniteOutput {
                 joint: k + 2,
-                value: tau[k],
+                value: self.tau_out[k],
             });
         }
+        // all finite: only now is the caller's buffer written
+        tau.copy_from_slice(&self.tau_out);
         Ok((s.q1dd, s.y2dd))
     }
 

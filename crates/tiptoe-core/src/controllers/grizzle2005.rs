@@ -294,9 +294,10 @@ impl ControlLaw for Grizzle2005 {
                 + 2.0 * L * Hd * Hd / (H * H * H));
         let Lddd = (v - rest) / (1.0 - c * L * H1 * b2 / (H * H));
         let (_, _, tau2) = eq34_two_link(&self.ws, g, Lddd);
+        check_output(&[tau2])?;
         tau[0] = tau2;
         signals[0] = y;
         signals[1] = gamma_err;
-        check_output(tau)
+        Ok(())
     }
 }

@@ -215,6 +215,8 @@ pub struct Lqr {
     // scratch
     q_eq: Vec<f64>,
     qd_eq: Vec<f64>,
+    /// τ2..τn before they are handed out.
+    tau_out: Vec<f64>,
     zeros: Vec<f64>,
     tau_eq: Vec<f64>,
 }
@@ -275,6 +277,7 @@ impl Lqr {
             names: vec!["q1_eq".into(), "tau2_eq".into()],
             q_eq: vec![0.0; n],
             qd_eq: vec![0.0; n],
+            tau_out: vec![0.0; n - 1],
             zeros: vec![0.0; n],
             tau_eq: vec![0.0; n - 1],
             model,
@@ -344,16 +347,19 @@ impl ControlLaw for Lqr {
             &mut self.tau_eq,
         )?;
         let q2c = self.q_eq[1];
-        for (r, tau_r) in tau.iter_mut().enumerate() {
+        for r in 0..n - 1 {
             let mut t = self.tau_eq[r];
             for c in 0..n {
                 t -= self.gain(q2c, r, c) * (s.q[c] - self.q_eq[c]);
                 t -= self.gain(q2c, r, n + c) * (s.qd[c] - self.qd_eq[c]);
             }
-            *tau_r = t;
+            self.tau_out[r] = t;
         }
+        // all finite, or the caller's buffer is left as it was
+        check_output(&self.tau_out)?;
+        tau.copy_from_slice(&self.tau_out);
         signals[0] = self.q_eq[0];
         signals[1] = self.tau_eq[0];
-        check_output(tau)
+        Ok(())
     }
 }

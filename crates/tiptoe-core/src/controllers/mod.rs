@@ -59,8 +59,18 @@ pub struct Sensed<'a> {
 }
 
 /// Why a control law could not produce a torque at an instant. A law that returns one is left able to
-/// go on: the next call with good input succeeds. What a robot loop should do on a failure is the loop's
-/// policy (hold the last torque, or zero it); the simulator ends the run with an outcome that carries it.
+/// go on: the next call with good input succeeds, and the `tau` it was given is left as it was (no
+/// partial or non-finite torque is ever written).
+///
+/// # What a robot loop should do on a failure
+/// Keep the last good torques and apply them again for this tick (the law left `tau` unchanged, so a
+/// loop that reuses one buffer does this by doing nothing), log the failure, and go on calling the law:
+/// a bad sensor sample (a NaN from the IMU) is usually alone. Count consecutive failures; past a few
+/// control periods, and well within the robot's time constant of toppling Tc (a few tenths of a second
+/// for the paper's robots), stop balancing and hand over to the robot's safe stop. Zero torque is not a
+/// safe default for a balancing robot (it falls as a passive pendulum, in about Tc), so zero only when
+/// something else holds it up (a harness, a stand). The simulator instead ends the run with
+/// `Outcome::ControllerFailed`, so that no result hides a failure.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ControlFailure {
