@@ -6,11 +6,14 @@
 //! arm in [`build`] below (with its keys in [`crate::scenario::ControllerSpec`]).
 #![allow(non_snake_case)]
 
-use crate::scenario::{GainsSpec, Scenario, ServoMode};
+use crate::scenario::{ControllerKind, GainsSpec, Scenario, ServoMode};
 use tiptoe_core::command::CommandSpec;
+use tiptoe_core::controllers::azad2016::{Azad2016, Azad2016Settings};
 use tiptoe_core::controllers::featherstone::{
     DriftCompensation, Featherstone, FeatherstoneSettings, GainSchedule,
 };
+use tiptoe_core::controllers::grizzle2005::{Grizzle2005, Grizzle2005Settings};
+use tiptoe_core::controllers::lqr::{Lqr, LqrSettings};
 use tiptoe_core::plan::{commanded_qa as plan_qa, MotionSchedule};
 use tiptoe_core::{Blend, ControlLaw, Error, FilterSettings, Plan, PlanSpec, Redefinition};
 
@@ -91,7 +94,91 @@ fn plan_spec(s: &Scenario) -> PlanSpec {
 /// fails at that state (e.g. no balance model there).
 pub fn build(s: &Scenario, x0: &[f64]) -> Result<Built, Error> {
     // one arm per kind of controller
-    featherstone_2017(s, x0)
+    match s.spec.controller.kind {
+        ControllerKind::Featherstone2017 => featherstone_2017(s, x0),
+        ControllerKind::Lqr => rival(lqr(s)?),
+        ControllerKind::Azad2016 => rival(azad_2016(s)?),
+        ControllerKind::Grizzle2005 => rival(grizzle_2005(s)?),
+    }
+}
+
+fn rival(law: Box<dyn ControlLaw>) -> Result<Built, Error> {
+    Ok(Built {
+        law,
+        Tc_filter: f64::NAN,
+    })
+}
+
+/// The y-commands as core commands (the rivals follow y2 = q2, and the LQR q3..qn).
+fn rival_commands(s: &Scenario) -> Result<Vec<tiptoe_core::command::Command>, Error> {
+    s.command_specs
+        .iter()
+        .map(|c| {
+            CommandSpec {
+                initial: c.initial,
+                segments: c.segments.clone(),
+            }
+            .build()
+        })
+        .collect()
+}
+
+fn lqr(s: &Scenario) -> Result<Box<dyn ControlLaw>, Error> {
+    let n = s.controller_model.dof();
+    let mut settings = LqrSettings::spong(n);
+    if let Some(k) = &s.spec.controller.lqr {
+        if let Some(q) = &k.q_weights {
+            settings.q_weights = q.clone();
+        }
+        if let Some(r) = &k.r_weights {
+            settings.r_weights = r.clone();
+        }
+        if let Some(p) = k.schedule_points {
+            settings.schedule_points = p;
+        }
+    }
+    Ok(Box::new(Lqr::new(
+        s.controller_model.clone(),
+        rival_commands(s)?,
+        &settings,
+    )?))
+}
+
+fn azad_2016(s: &Scenario) -> Result<Box<dyn ControlLaw>, Error> {
+    let mut settings = Azad2016Settings::default();
+    if let Some(p) = s
+        .spec
+        .controller
+        .azad_2016
+        .as_ref()
+        .and_then(|k| k.poles.as_ref())
+    {
+        settings.poles = tiptoe_core::design::PoleSet::parse(p)?;
+    }
+    let c = rival_commands(s)?.swap_remove(0);
+    Ok(Box::new(Azad2016::new(
+        s.controller_model.clone(),
+        c,
+        &settings,
+    )?))
+}
+
+fn grizzle_2005(s: &Scenario) -> Result<Box<dyn ControlLaw>, Error> {
+    let mut settings = Grizzle2005Settings::default();
+    if let Some(k) = &s.spec.controller.grizzle_2005 {
+        if let Some(p) = k.poles {
+            settings.poles = p;
+        }
+        if let Some(z) = k.zero_dynamics_pole {
+            settings.zero_dynamics_pole = z;
+        }
+    }
+    let c = rival_commands(s)?.swap_remove(0);
+    Ok(Box::new(Grizzle2005::new(
+        s.controller_model.clone(),
+        c,
+        &settings,
+    )?))
 }
 
 /// The paper's controller, with each blended redefinition of y2 as a [`Blend`] from the law that keeps

@@ -241,6 +241,19 @@ impl Default for IntegratorSpec {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
+    /// Which control law: `"featherstone-2017"` (the paper's, default), `"lqr"`, `"azad-2016"`,
+    /// `"grizzle-2005"`.
+    #[serde(default)]
+    pub kind: ControllerKind,
+    /// The keys of kind `"lqr"`.
+    #[serde(default)]
+    pub lqr: Option<LqrSpec>,
+    /// The keys of kind `"azad-2016"`.
+    #[serde(default, rename = "azad-2016")]
+    pub azad_2016: Option<Azad2016Spec>,
+    /// The keys of kind `"grizzle-2005"`.
+    #[serde(default, rename = "grizzle-2005")]
+    pub grizzle_2005: Option<Grizzle2005Spec>,
     /// The four balance poles, e.g. `"-1/Tc,-20,-20,-20"`.
     pub poles: String,
     /// Up to two feedforward zeros, e.g. `"-20,-20"`; empty for none.
@@ -266,6 +279,60 @@ pub struct ControllerSpec {
     #[serde(default)]
     pub imu_drift_rate: Option<f64>,
 }
+/// The control law of a scenario.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, Default, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// The paper's controller.
+    #[default]
+    #[serde(rename = "featherstone-2017")]
+    Featherstone2017,
+    /// LQR balancing (Spong 1995's balancing part).
+    Lqr,
+    /// Azad and Featherstone (2016), reconstructed.
+    #[serde(rename = "azad-2016")]
+    Azad2016,
+    /// Grizzle, Moog and Chevallereau (2005), derived.
+    #[serde(rename = "grizzle-2005")]
+    Grizzle2005,
+}
+
+/// Keys of kind `"lqr"`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LqrSpec {
+    /// Diagonal of Q over (q1..qn, q̇1..q̇n) (default all 1).
+    #[serde(default)]
+    pub q_weights: Option<Vec<f64>>,
+    /// Diagonal of R over τ2..τn (default all 1).
+    #[serde(default)]
+    pub r_weights: Option<Vec<f64>>,
+    /// Points of the gain schedule over the q2 command's range (default 33).
+    #[serde(default)]
+    pub schedule_points: Option<usize>,
+}
+
+/// Keys of kind `"azad-2016"`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Azad2016Spec {
+    /// The four poles (default `"-7,-7,-7,-7"`).
+    #[serde(default)]
+    pub poles: Option<String>,
+}
+
+/// Keys of kind `"grizzle-2005"`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Grizzle2005Spec {
+    /// The three output poles (rad/s, default [-7, -7, -7]).
+    #[serde(default)]
+    pub poles: Option<[f64; 3]>,
+    /// The zero-dynamics pole -K_z (rad/s, default -7).
+    #[serde(default)]
+    pub zero_dynamics_pole: Option<f64>,
+}
+
 fn default_motion_poles() -> String {
     "-20,-20".into()
 }
