@@ -164,11 +164,13 @@ pub fn reproduce(out: PathBuf, scenarios: Option<PathBuf>, allow_large: bool) ->
             .with_context(|| format!("trade-off study {}", t.file.display()))?;
         tradeoffs.push_str(&format!(
             "### {}\n\n{}\n\nThe race, each controller as its scenario variant has it \
-             (`{}/race.csv`):\n\n{}\nThe sweep (`{}/tradeoff.csv`):\n\n{}\n![{}]({}/{}.png)\n\n",
+             (`{}/race.csv`):\n\n{}\nEach controller at its fastest, from the sweep below:\n\n{}\n\
+             The sweep (`{}/tradeoff.csv`):\n\n{}\n![{}]({}/{}.png)\n\n",
             t.spec.title,
             t.spec.description.trim(),
             t.spec.name,
             t.race_markdown(&race),
+            t.summary_markdown(&points, 1.5),
             t.spec.name,
             t.markdown(&points),
             t.spec.name,

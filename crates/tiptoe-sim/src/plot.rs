@@ -214,6 +214,9 @@ pub struct Series {
     /// Per-point flags, one per point: the stretches between consecutive flagged points are drawn
     /// over a thick pink line, as the saturated torque in the paper's Fig 11.
     pub highlight: Option<Vec<bool>>,
+    /// Whether each point also gets a dot (for curves through a few measured points).
+    #[serde(default)]
+    pub markers: bool,
 }
 
 impl Series {
@@ -226,7 +229,14 @@ impl Series {
             style: LineStyle::Solid,
             color: None,
             highlight: None,
+            markers: false,
         }
+    }
+
+    /// Marks each point with a dot.
+    pub fn with_markers(mut self) -> Self {
+        self.markers = true;
+        self
     }
 
     /// Sets the stroke pattern.
@@ -701,9 +711,22 @@ fn legend_position(
     let (xw, yw) = (pl.x.1 - pl.x.0, pl.y.1 - pl.y.0);
     let mut counts = [0usize; 6];
     for s in &panel.series {
-        // Subsample long series: a few thousand points per curve judge the corners well enough.
+        // Subsample long series: a few thousand points per curve judge the corners well enough; a
+        // short one is filled in between its points, so that its lines count, not only its points.
         let step = (s.x.len() / 4000).max(1);
-        for (px, py) in finite_points(s).step_by(step) {
+        let fill = (4000 / s.x.len().max(1)).clamp(1, 50);
+        let pts: Vec<(f64, f64)> = finite_points(s).step_by(step).collect();
+        let mut samples = Vec::with_capacity(pts.len() * fill);
+        for (k, &(x, y)) in pts.iter().enumerate() {
+            samples.push((x, y));
+            if let Some(&(x1, y1)) = pts.get(k + 1) {
+                for i in 1..fill {
+                    let a = i as f64 / fill as f64;
+                    samples.push((x + a * (x1 - x), y + a * (y1 - y)));
+                }
+            }
+        }
+        for (px, py) in samples {
             let (u, v) = ((px - pl.x.0) / xw, (py - pl.y.0) / yw);
             for (count, (_, (u0, u1, v0, v1))) in counts.iter_mut().zip(&candidates) {
                 // A little slack around the box: a curve just touching the legend also hurts.
@@ -836,6 +859,17 @@ fn draw_panel<DB: DrawingBackend>(
                         + PathElement::new(vec![(b.0, 0), (b.1, 0)], style)
                         + PathElement::new(vec![(c.0, 0), (c.1, 0)], style)
                 });
+        }
+        if s.markers {
+            chart
+                .draw_series(
+                    finite_points(s)
+                        .filter(|&(x, y)| {
+                            x >= pl.x.0 && x <= pl.x.1 && y >= pl.y.0 && y <= pl.y.1
+                        })
+                        .map(|p| Circle::new(p, LINE_WIDTH + 2, color.filled())),
+                )
+                .map_err(draw_err)?;
         }
         for line in polylines(s, |_| true, pl.x, pl.y) {
             if line.len() == 1 {

@@ -274,10 +274,11 @@ impl Tradeoff {
                 }
             })
             .collect();
-        let outcome = if notes.is_empty() {
-            "completed".into()
-        } else {
-            notes.join("; ")
+        let outcome = match (completed, notes.is_empty()) {
+            (true, true) => "completed".into(),
+            // completed, but a metric has no value (e.g. q2 never reached its target)
+            (true, false) => format!("completed; {}", notes.join("; ")),
+            (false, _) => notes.join("; "),
         };
         Ok((values, outcome))
     }
@@ -442,8 +443,8 @@ impl Tradeoff {
                 .iter()
                 .map(|p| p.peak_torque.unwrap_or(f64::NAN))
                 .collect();
-            top = top.with_series(Series::new(c.label.clone(), xw, y.clone()));
-            bottom = bottom.with_series(Series::new(c.label.clone(), xt, y));
+            top = top.with_series(Series::new(c.label.clone(), xw, y.clone()).with_markers());
+            bottom = bottom.with_series(Series::new(c.label.clone(), xt, y).with_markers());
         }
         // each panel has its own x axis: fix the ranges to the data
         let range = |p: &Panel| {
@@ -499,6 +500,40 @@ impl Tradeoff {
         render(&self.figure(&points), &png, &svg).map_err(|e| oerr(e.to_string()))?;
         staging.commit().map_err(|e| oerr(e.to_string()))?;
         Ok((rows, points))
+    }
+
+    /// The sweep read as the paper's question ("faster at equal excursion?"): for each curve, its
+    /// fastest-settling point (speed, settling time, wrong-way excursion, peak torque), and the least
+    /// wrong-way excursion of any of its points that settles within `within` seconds. A Markdown table.
+    pub fn summary_markdown(&self, points: &[Point], within: f64) -> String {
+        let f = |v: Option<f64>, d: usize| v.map_or("—".to_string(), |x| format!("{x:.d$}"));
+        let mut s = format!(
+            "| Controller | Fastest settling (s) | at speed | its wrong-way excursion (rad) | its peak torque (N m) | Least excursion settling within {within} s (rad) |\n|---|---|---|---|---|---|\n"
+        );
+        for c in &self.spec.curve {
+            let pts: Vec<&Point> = points
+                .iter()
+                .filter(|p| p.curve == c.label && p.settle.is_some())
+                .collect();
+            let fastest = pts
+                .iter()
+                .min_by(|a, b| a.settle.unwrap_or(f64::NAN).total_cmp(&b.settle.unwrap_or(f64::NAN)));
+            let least = pts
+                .iter()
+                .filter(|p| p.settle.is_some_and(|t| t <= within))
+                .filter_map(|p| p.wrong_way)
+                .min_by(f64::total_cmp);
+            s.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} |\n",
+                c.label,
+                f(fastest.and_then(|p| p.settle), 3),
+                fastest.map_or("—".into(), |p| p.speed.to_string()),
+                f(fastest.and_then(|p| p.wrong_way), 3),
+                f(fastest.and_then(|p| p.peak_torque), 2),
+                least.map_or("none".into(), |x| format!("{x:.3}")),
+            ));
+        }
+        s
     }
 
     /// The points as a Markdown table.
