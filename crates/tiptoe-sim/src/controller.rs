@@ -188,8 +188,13 @@ fn featherstone_2017(s: &Scenario, x0: &[f64]) -> Result<Built, Error> {
     let c = &s.spec.controller;
     let model = &s.controller_model;
     let spec = plan_spec(s);
+    // the scenario's checks make the poles required for this kind
+    let poles = s.poles.clone().ok_or_else(|| Error::InvalidState {
+        what: "controller.poles".into(),
+        reason: "the paper's controller needs its four balance poles".into(),
+    })?;
     let settings = |keep_y2_from: Option<f64>| FeatherstoneSettings {
-        poles: s.poles.clone(),
+        poles: poles.clone(),
         zeros: s.zeros.clone(),
         motion: s.motion,
         schedule: match c.gains {

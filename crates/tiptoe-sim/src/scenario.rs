@@ -254,7 +254,9 @@ pub struct ControllerSpec {
     /// The keys of kind `"grizzle-2005"`.
     #[serde(default, rename = "grizzle-2005")]
     pub grizzle_2005: Option<Grizzle2005Spec>,
-    /// The four balance poles, e.g. `"-1/Tc,-20,-20,-20"`.
+    /// The four balance poles of the paper's controller, e.g. `"-1/Tc,-20,-20,-20"` (required for kind
+    /// `"featherstone-2017"`; the top-level keys below are that kind's).
+    #[serde(default)]
     pub poles: String,
     /// Up to two feedforward zeros, e.g. `"-20,-20"`; empty for none.
     #[serde(default)]
@@ -295,6 +297,18 @@ pub enum ControllerKind {
     /// Grizzle, Moog and Chevallereau (2005), derived.
     #[serde(rename = "grizzle-2005")]
     Grizzle2005,
+}
+
+impl ControllerKind {
+    /// The kind's name in a scenario file.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Featherstone2017 => "featherstone-2017",
+            ControllerKind::Lqr => "lqr",
+            ControllerKind::Azad2016 => "azad-2016",
+            ControllerKind::Grizzle2005 => "grizzle-2005",
+        }
+    }
 }
 
 /// Keys of kind `"lqr"`.
@@ -676,7 +690,7 @@ pub struct Scenario {
     /// The controller's model.
     pub controller_model: Model,
     /// Balance poles.
-    pub poles: PoleSet,
+    pub poles: Option<PoleSet>,
     /// Feedforward zeros.
     pub zeros: ZeroSet,
     /// Motion controller gains.
@@ -1148,7 +1162,37 @@ impl Scenario {
             return Err(err("integrator", "tolerances must be positive".into()));
         }
         let c = &spec.controller;
-        let poles = PoleSet::parse(&c.poles).map_err(|e| err("controller.poles", e.to_string()))?;
+        // each kind's own keys only with that kind
+        for (key, given, owner) in [
+            ("controller.lqr", c.lqr.is_some(), ControllerKind::Lqr),
+            ("controller.azad-2016", c.azad_2016.is_some(), ControllerKind::Azad2016),
+            ("controller.grizzle-2005", c.grizzle_2005.is_some(), ControllerKind::Grizzle2005),
+        ] {
+            if given && c.kind != owner {
+                return Err(err(
+                    key,
+                    format!(
+                        "these are the keys of kind = \"{}\", but the controller's kind is \"{}\"",
+                        owner.name(),
+                        c.kind.name()
+                    ),
+                ));
+            }
+        }
+        let poles = match (c.poles.trim().is_empty(), c.kind) {
+            (true, ControllerKind::Featherstone2017) => {
+                return Err(err(
+                    "controller.poles",
+                    "the paper's controller (kind = \"featherstone-2017\", the default) needs its four \
+                     balance poles, e.g. poles = \"-1/Tc,-20,-20,-20\""
+                        .into(),
+                ))
+            }
+            (true, _) => None,
+            (false, _) => Some(
+                PoleSet::parse(&c.poles).map_err(|e| err("controller.poles", e.to_string()))?,
+            ),
+        };
         let zeros = if c.zeros.trim().is_empty() {
             ZeroSet::none()
         } else {
