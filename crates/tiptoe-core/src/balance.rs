@@ -11,7 +11,7 @@
 //! D, Y1, Y2 and Gv(y2) depend on W alone, and Gv is linear in W.
 #![allow(non_snake_case)]
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Unbalanceable};
 use crate::kinematics::support_point;
 use crate::model::Model;
 use crate::workspace::Workspace;
@@ -39,10 +39,10 @@ impl BalanceMotion {
         let n = model.dof();
         if n < 2 {
             return Err(Error::Unbalanceable {
-                reason: format!(
-                    "{}: the model {:?} has no actuated joint (only joint 1): nothing can balance it",
-                    model.source, model.name
-                ),
+                cause: Unbalanceable::NoActuatedJoint {
+                    source: model.source.to_string(),
+                    model: model.name.clone(),
+                },
             });
         }
         if W.len() != n - 1 {
@@ -291,10 +291,10 @@ impl Balance {
             self.Y2 = f64::NAN;
             self.Tc = f64::NAN;
             return Err(Error::Unbalanceable {
-                reason: format!(
-                    "D = {D:.3e} is zero within rounding: the balance motion W = {:?} does not move the CoM horizontally (velocity gain Gv = 0), so the robot cannot balance in this configuration",
-                    motion.W
-                ),
+                cause: Unbalanceable::NoHorizontalGain {
+                    D,
+                    W: motion.W.clone(),
+                },
             });
         }
         self.Y1 = self.H01 / D;
@@ -306,10 +306,10 @@ impl Balance {
         if !(self.cy > 0.0 && tc2 > 0.0) {
             self.Tc = f64::NAN;
             return Err(Error::Unbalanceable {
-                reason: format!(
-                    "c_y = {:.4} m ≤ 0: the CoM is not above the support point, so Tc is not real (Tc² = I/(m g c_y) = {tc2:.4} s²)",
-                    self.cy
-                ),
+                cause: Unbalanceable::CoMNotAbove {
+                    cy: self.cy,
+                    Tc2: tc2,
+                },
             });
         }
         self.Tc = tc2.sqrt();
@@ -353,8 +353,7 @@ pub fn balanced_q1(model: &Model, ws: &mut Workspace, q: &[f64]) -> Result<f64> 
     let (cx, cy) = (mx / m - sp[0], my / m - sp[1]);
     if cx.hypot(cy) <= 1e-12 {
         return Err(Error::Unbalanceable {
-            reason: "the CoM is at the support point: every q1 balances, none is unstable-upright"
-                .into(),
+            cause: Unbalanceable::CoMAtSupport,
         });
     }
     Ok(cx.atan2(cy))

@@ -74,10 +74,10 @@ pub enum Error {
         why: String,
     },
     /// The balance model does not exist in this configuration (D = 0, c_y <= 0, ...).
-    #[error("balance model undefined: {reason}")]
+    #[error("balance model undefined: {cause}")]
     Unbalanceable {
-        /// Why, in physical terms.
-        reason: String,
+        /// Why, as data (its `Display` says it in physical terms).
+        cause: Unbalanceable,
     },
     /// A controller design request that cannot be met (wrong number of poles, unstable poles, ...).
     #[error("controller design: {reason}")]
@@ -95,3 +95,61 @@ pub enum Error {
 
 /// `Result` with [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Why the balance model does not exist (see [`Error::Unbalanceable`]): each cause carries the numbers
+/// that show it, so a caller matches on the cause instead of guessing it from NaN fields.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Unbalanceable {
+    /// The model has no actuated joint (only joint 1).
+    NoActuatedJoint {
+        /// Where the model came from.
+        source: String,
+        /// Its name.
+        model: String,
+    },
+    /// D = 0 (Eq 13) within rounding: the balance motion does not move the CoM horizontally (the
+    /// velocity gain Gv = 0), so no control law exists here. Y1, Y2 and Tc are undefined.
+    NoHorizontalGain {
+        /// D (kg m²).
+        D: f64,
+        /// The balance motion's direction over q2..qn.
+        W: Vec<f64>,
+    },
+    /// c_y ≤ 0: the CoM is not above the support point, so Tc² = I/(m g c_y) is not positive and Tc is
+    /// not real (Eq 20). Y1 and Y2 exist; Tc does not.
+    CoMNotAbove {
+        /// The CoM's height above the support point (m).
+        cy: f64,
+        /// Tc² (s²), ≤ 0 or NaN.
+        Tc2: f64,
+    },
+    /// The CoM is at the support point: every q1 balances (none is upright).
+    CoMAtSupport,
+}
+
+impl std::fmt::Display for Unbalanceable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Unbalanceable::NoActuatedJoint { source, model } => write!(
+                f,
+                "{source}: the model {model:?} has no actuated joint (only joint 1): nothing can balance it"
+            ),
+            Unbalanceable::NoHorizontalGain { D, W } => write!(
+                f,
+                "D = {D:.3e} is zero within rounding: the balance motion W = {W:?} does not move the CoM \
+                 horizontally (velocity gain Gv = 0), so the robot cannot balance in this configuration"
+            ),
+            Unbalanceable::CoMNotAbove { cy, Tc2 } => write!(
+                f,
+                "c_y = {cy:.4} m ≤ 0: the CoM is not above the support point, so Tc is not real \
+                 (Tc² = I/(m g c_y) = {Tc2:.4} s²)"
+            ),
+            Unbalanceable::CoMAtSupport => write!(
+                f,
+                "the CoM is at the support point: no q1 puts it above the support (every q1 balances, \
+                 none is upright)"
+            ),
+        }
+    }
+}

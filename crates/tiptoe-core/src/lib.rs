@@ -79,7 +79,7 @@ pub use controllers::featherstone::{
 };
 pub use controllers::{ControlFailure, ControlLaw, Sensed};
 pub use crba::crba;
-pub use error::{Error, Result};
+pub use error::{Error, Result, Unbalanceable};
 pub use fd::forward_dynamics;
 pub use kinematics::{position_kinematics, summary, velocity_kinematics, Summary};
 pub use model::{BodySpec, Joint, Model};

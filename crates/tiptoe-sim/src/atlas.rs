@@ -25,6 +25,7 @@ use plotters::prelude::{
 };
 use plotters::style::{Color as _, IntoFont as _, WHITE};
 use serde::Serialize;
+use tiptoe_core::error::Unbalanceable;
 use tiptoe_core::{balanced_q1, Balance, BalanceMotion, Model, Workspace};
 
 use crate::output;
@@ -286,8 +287,9 @@ fn cell(
     let mut b = Balance::new(motion.n3());
     let status = match b.update(model, ws, motion, qd) {
         Ok(()) => CellStatus::Balanceable,
-        // update fills Y1 before it checks c_y: a NaN Y1 means D = 0
-        Err(_) if b.Y1.is_nan() => CellStatus::Impossible,
+        Err(tiptoe_core::Error::Unbalanceable {
+            cause: Unbalanceable::NoHorizontalGain { .. },
+        }) => CellStatus::Impossible,
         Err(_) => CellStatus::IllPosed,
     };
     AtlasCell {

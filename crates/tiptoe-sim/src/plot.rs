@@ -864,9 +864,7 @@ fn draw_panel<DB: DrawingBackend>(
             chart
                 .draw_series(
                     finite_points(s)
-                        .filter(|&(x, y)| {
-                            x >= pl.x.0 && x <= pl.x.1 && y >= pl.y.0 && y <= pl.y.1
-                        })
+                        .filter(|&(x, y)| x >= pl.x.0 && x <= pl.x.1 && y >= pl.y.0 && y <= pl.y.1)
                         .map(|p| Circle::new(p, LINE_WIDTH + 2, color.filled())),
                 )
                 .map_err(draw_err)?;

@@ -1165,8 +1165,16 @@ impl Scenario {
         // each kind's own keys only with that kind
         for (key, given, owner) in [
             ("controller.lqr", c.lqr.is_some(), ControllerKind::Lqr),
-            ("controller.azad-2016", c.azad_2016.is_some(), ControllerKind::Azad2016),
-            ("controller.grizzle-2005", c.grizzle_2005.is_some(), ControllerKind::Grizzle2005),
+            (
+                "controller.azad-2016",
+                c.azad_2016.is_some(),
+                ControllerKind::Azad2016,
+            ),
+            (
+                "controller.grizzle-2005",
+                c.grizzle_2005.is_some(),
+                ControllerKind::Grizzle2005,
+            ),
         ] {
             if given && c.kind != owner {
                 return Err(err(

@@ -515,9 +515,11 @@ impl Tradeoff {
                 .iter()
                 .filter(|p| p.curve == c.label && p.settle.is_some())
                 .collect();
-            let fastest = pts
-                .iter()
-                .min_by(|a, b| a.settle.unwrap_or(f64::NAN).total_cmp(&b.settle.unwrap_or(f64::NAN)));
+            let fastest = pts.iter().min_by(|a, b| {
+                a.settle
+                    .unwrap_or(f64::NAN)
+                    .total_cmp(&b.settle.unwrap_or(f64::NAN))
+            });
             let least = pts
                 .iter()
                 .filter(|p| p.settle.is_some_and(|t| t <= within))

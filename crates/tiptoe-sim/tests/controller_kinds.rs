@@ -43,9 +43,21 @@ segments = [{{ type = "step", at = 0.0, to = 0.0 }}]
 fn the_controller_is_swapped_by_its_kind_alone() {
     let mut ends = Vec::new();
     for (kind, keys, signal) in [
-        ("lqr", "lqr = { q_weights = [1.0, 1.0, 0.0, 0.0], r_weights = [100.0] }", "q1_eq"),
-        ("azad-2016", "azad-2016 = { poles = \"-7,-7,-7,-7\" }", "L_d"),
-        ("grizzle-2005", "grizzle-2005 = { poles = [-7.0, -7.0, -7.0] }", "y_out"),
+        (
+            "lqr",
+            "lqr = { q_weights = [1.0, 1.0, 0.0, 0.0], r_weights = [100.0] }",
+            "q1_eq",
+        ),
+        (
+            "azad-2016",
+            "azad-2016 = { poles = \"-7,-7,-7,-7\" }",
+            "L_d",
+        ),
+        (
+            "grizzle-2005",
+            "grizzle-2005 = { poles = [-7.0, -7.0, -7.0] }",
+            "y_out",
+        ),
     ] {
         let set = load(&scenario(&format!("kind = \"{kind}\"\n{keys}")))
             .unwrap_or_else(|e| panic!("{kind}: {e}"));
@@ -53,7 +65,11 @@ fn the_controller_is_swapped_by_its_kind_alone() {
         let r = &run.variants[0].result;
         assert_eq!(r.outcome, Outcome::Completed, "{kind}");
         let tr = &r.trajectory;
-        assert!(tr.col(signal).is_some(), "{kind}: no column {signal} in {:?}", tr.columns);
+        assert!(
+            tr.col(signal).is_some(),
+            "{kind}: no column {signal} in {:?}",
+            tr.columns
+        );
         let q2 = tr.col("q2").unwrap();
         // each brings the step home, within 0.05 rad by 3 s, from -π/2
         let end = *q2.last().unwrap();
@@ -61,14 +77,24 @@ fn the_controller_is_swapped_by_its_kind_alone() {
         ends.push(q2[150]);
     }
     // and they are different laws: their q2 half a second after the step differ
-    assert!((ends[0] - ends[1]).abs() > 1e-3 && (ends[1] - ends[2]).abs() > 1e-3, "{ends:?}");
+    assert!(
+        (ends[0] - ends[1]).abs() > 1e-3 && (ends[1] - ends[2]).abs() > 1e-3,
+        "{ends:?}"
+    );
 }
 
 #[test]
 fn kinds_and_their_keys_are_checked() {
     // an unknown kind lists the choices
     let e = load(&scenario("kind = \"pid\"\npoles = \"-1/Tc,-20,-20,-20\"")).unwrap_err();
-    for needle in ["kinds.toml", "pid", "featherstone-2017", "lqr", "azad-2016", "grizzle-2005"] {
+    for needle in [
+        "kinds.toml",
+        "pid",
+        "featherstone-2017",
+        "lqr",
+        "azad-2016",
+        "grizzle-2005",
+    ] {
         assert!(e.contains(needle), "{e:?} lacks {needle:?}");
     }
     // a kind's keys under another kind

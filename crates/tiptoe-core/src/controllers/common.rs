@@ -28,7 +28,7 @@ pub fn balance_q1_in_place(model: &Model, ws: &mut Workspace, q: &mut [f64]) -> 
     let (cx, cy) = (mx / m - sp[0], my / m - sp[1]);
     if cx.hypot(cy) <= 1e-12 || !cx.is_finite() || !cy.is_finite() {
         return Err(Error::Unbalanceable {
-            reason: "the CoM is at the support point: no q1 puts it above the support".into(),
+            cause: crate::error::Unbalanceable::CoMAtSupport,
         });
     }
     q[0] = cx.atan2(cy);

@@ -58,7 +58,7 @@ use crate::design::{
     gains_from_coefficients, BalanceGains, FeedforwardGains, MotionGains, PolePlacement, PoleSet,
     ZeroSet,
 };
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Unbalanceable};
 use crate::model::Model;
 use crate::plan::Plan;
 use crate::signal::Derivs;
@@ -619,19 +619,21 @@ impl Featherstone {
                 self.balance_ok = true;
                 Ok(b.Tc)
             }
-            // D = 0: no control law exists here
-            Err(e) if !b.Y1.is_finite() => {
-                self.balance_ok = false;
-                Err(e.into())
-            }
             // c_y ≤ 0 (Tc imaginary): the latched real Tc for the -1/Tc pole
-            Err(_) => {
+            Err(Error::Unbalanceable {
+                cause: Unbalanceable::CoMNotAbove { .. },
+            }) => {
                 self.balance_ok = false;
                 Ok(if self.state.latched_Tc.is_finite() {
                     self.state.latched_Tc
                 } else {
                     b.Tc
                 })
+            }
+            // D = 0, or anything else: no control law exists here
+            Err(e) => {
+                self.balance_ok = false;
+                Err(e.into())
             }
         }
     }
