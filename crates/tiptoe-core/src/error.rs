@@ -100,6 +100,7 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 /// that show it, so a caller matches on the cause instead of guessing it from NaN fields.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
+#[allow(non_snake_case)]
 pub enum Unbalanceable {
     /// The model has no actuated joint (only joint 1).
     NoActuatedJoint {
