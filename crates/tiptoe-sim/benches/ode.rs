@@ -12,13 +12,14 @@ impl OdeSystem for Kepler {
     fn dim(&self) -> usize {
         4
     }
-    fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) {
+    fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) -> Control {
         let r2 = y[0] * y[0] + y[1] * y[1];
         let r3 = r2 * r2.sqrt();
         dydt[0] = y[2];
         dydt[1] = y[3];
         dydt[2] = -y[0] / r3;
         dydt[3] = -y[1] / r3;
+        Control::Continue
     }
 }
 

@@ -48,7 +48,10 @@ pub trait OdeSystem {
     /// Number of state variables (length of `y`).
     fn dim(&self) -> usize;
     /// Writes `f(t, y)` into `dydt` (both slices have length [`OdeSystem::dim`]); `t` in seconds.
-    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]);
+    /// [`Control::Stop`] says that the system has no derivative at `(t, y)` (a controller that cannot act
+    /// there, dynamics that do not exist): the integration ends at the last accepted state with
+    /// [`Outcome::Halted`], and the system, which knows why, reports it. No NaN is needed for that.
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Control;
     /// Called after each accepted step from `t_old` to `t` (s), with the new state `y`, before the
     /// observer sees the step: where a system with discrete state (a controller's update) advances it,
     /// or finds that it must stop (a robot that fell). [`Control::Stop`] ends the integration after the
@@ -143,6 +146,51 @@ pub enum Outcome {
         /// Time of the last accepted state (s).
         t: f64,
     },
+    /// The system's [`OdeSystem::rhs`] returned [`Control::Stop`] while stepping from `t` (s): it has no
+    /// derivative there. The state is the last accepted state, at `t`; the system knows why.
+    Halted {
+        /// Time of the last accepted state (s).
+        t: f64,
+    },
+}
+
+/// What an evaluation of the right-hand side (or of a step's stages) gave.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Eval {
+    /// Every value finite.
+    Finite,
+    /// A value is NaN or infinite.
+    NonFinite,
+    /// The system returned [`Control::Stop`].
+    Halted,
+}
+
+impl Eval {
+    /// The outcome of a call that must end here, with the last accepted state at `t`; `None` when the
+    /// evaluation was good.
+    pub(crate) fn outcome(self, t: f64) -> Option<Outcome> {
+        match self {
+            Eval::Finite => None,
+            Eval::NonFinite => Some(Outcome::NonFinite { t }),
+            Eval::Halted => Some(Outcome::Halted { t }),
+        }
+    }
+}
+
+/// One evaluation of `sys` at (t, y) into `dydt`, judged.
+pub(crate) fn eval<S: OdeSystem + ?Sized>(
+    sys: &mut S,
+    t: f64,
+    y: &[f64],
+    dydt: &mut [f64],
+) -> Eval {
+    if sys.rhs(t, y, dydt) == Control::Stop {
+        Eval::Halted
+    } else if all_finite(dydt) {
+        Eval::Finite
+    } else {
+        Eval::NonFinite
+    }
 }
 
 /// Bad input to the integrator.
@@ -541,23 +589,25 @@ impl Dopri5 {
     }
 
     /// Evaluates `f(t, y)` into stage 0 (the FSAL derivative a new call must recompute, because the
-    /// system's inputs may have changed). Returns whether it is finite.
-    fn start<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: f64, y: &[f64]) -> bool {
+    /// system's inputs may have changed).
+    fn start<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: f64, y: &[f64]) -> Eval {
         let n = self.dim;
-        sys.rhs(t, y, &mut self.k[..n]);
+        if !all_finite(y) {
+            return Eval::NonFinite;
+        }
         self.stats.evaluations += 1;
-        all_finite(&self.k[..n])
+        eval(sys, t, y, &mut self.k[..n])
     }
 
     /// Evaluates stages 1..=6 of a step from `(t, y)` to `t_new`, given stage 0 = `f(t, y)`, leaving the
-    /// 5th-order solution in `y_new` and `f(t_new, y_new)` in stage 6. Returns whether all is finite.
+    /// 5th-order solution in `y_new` and `f(t_new, y_new)` in stage 6.
     fn stages<S: OdeSystem + ?Sized>(
         &mut self,
         sys: &mut S,
         t: f64,
         t_new: f64,
         y: &[f64],
-    ) -> bool {
+    ) -> Eval {
         let n = self.dim;
         let h = t_new - t;
         let Self {
@@ -580,15 +630,15 @@ impl Dopri5 {
             let (_, rest) = k.split_at_mut(s * n);
             let ks = &mut rest[..n];
             if !all_finite(target) {
-                return false;
+                return Eval::NonFinite;
             }
-            sys.rhs(ts, target, ks);
             stats.evaluations += 1;
-            if !all_finite(ks) {
-                return false;
+            let e = eval(sys, ts, target, ks);
+            if e != Eval::Finite {
+                return e;
             }
         }
-        true
+        Eval::Finite
     }
 
     /// `ode45`'s error of the step just attempted from `y` with step size `h` (dimensionless, compared
@@ -635,8 +685,8 @@ impl Dopri5 {
         if t1 == t0 {
             return Ok(Outcome::Completed);
         }
-        if !all_finite(y) || !self.start(sys, t0, y) {
-            return Ok(Outcome::NonFinite { t: t0 });
+        if let Some(o) = self.start(sys, t0, y).outcome(t0) {
+            return Ok(o);
         }
         let rel_tol = self.settings.rel_tol;
         let threshold = self.settings.abs_tol / rel_tol;
@@ -684,9 +734,9 @@ impl Dopri5 {
                 attempts += 1;
                 let t_new = if done { t1 } else { t + absh };
                 absh = t_new - t;
-                if !self.stages(sys, t, t_new, y) {
+                if let Some(o) = self.stages(sys, t, t_new, y).outcome(t) {
                     self.h = Some(absh);
-                    return Ok(Outcome::NonFinite { t });
+                    return Ok(o);
                 }
                 let err = self.error(absh, y);
                 if err <= rel_tol {
@@ -767,15 +817,15 @@ impl Dopri5 {
         if steps == 0 {
             return Err(OdeError::ZeroSteps);
         }
-        if !all_finite(y) || !self.start(sys, t0, y) {
-            return Ok(Outcome::NonFinite { t: t0 });
+        if let Some(o) = self.start(sys, t0, y).outcome(t0) {
+            return Ok(o);
         }
         let h = (t1 - t0) / steps as f64;
         let mut t = t0;
         for i in 1..=steps {
             let t_new = if i == steps { t1 } else { t0 + i as f64 * h };
-            if !self.stages(sys, t, t_new, y) {
-                return Ok(Outcome::NonFinite { t });
+            if let Some(o) = self.stages(sys, t, t_new, y).outcome(t) {
+                return Ok(o);
             }
             self.stats.steps += 1;
             let by_system = sys.step_accepted(t, t_new, &self.y_new);
@@ -906,8 +956,9 @@ mod tests {
         fn dim(&self) -> usize {
             1
         }
-        fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) {
+        fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) -> Control {
             dydt[0] = -y[0];
+            Control::Continue
         }
     }
 
@@ -917,9 +968,10 @@ mod tests {
         fn dim(&self) -> usize {
             2
         }
-        fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) {
+        fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) -> Control {
             dydt[0] = y[1];
             dydt[1] = -y[0];
+            Control::Continue
         }
     }
 
@@ -929,13 +981,14 @@ mod tests {
         fn dim(&self) -> usize {
             4
         }
-        fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) {
+        fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) -> Control {
             let r2 = y[0] * y[0] + y[1] * y[1];
             let r3 = r2 * r2.sqrt();
             dydt[0] = y[2];
             dydt[1] = y[3];
             dydt[2] = -y[0] / r3;
             dydt[3] = -y[1] / r3;
+            Control::Continue
         }
     }
 
@@ -945,8 +998,9 @@ mod tests {
         fn dim(&self) -> usize {
             1
         }
-        fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Control {
             dydt[0] = y[0] * t.cos();
+            Control::Continue
         }
     }
 
@@ -1242,8 +1296,9 @@ mod tests {
             fn dim(&self) -> usize {
                 1
             }
-            fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) {
+            fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) -> Control {
                 dydt[0] = y[0] * y[0];
+                Control::Continue
             }
         }
         let mut ode = Dopri5::new(1, Dopri5Settings::default()).expect("valid");
@@ -1265,8 +1320,9 @@ mod tests {
             fn dim(&self) -> usize {
                 1
             }
-            fn rhs(&mut self, t: f64, _y: &[f64], dydt: &mut [f64]) {
+            fn rhs(&mut self, t: f64, _y: &[f64], dydt: &mut [f64]) -> Control {
                 dydt[0] = (0.5 - t).sqrt();
+                Control::Continue
             }
         }
         let mut ode = Dopri5::new(1, Dopri5Settings::default()).expect("valid");
@@ -1277,6 +1333,44 @@ mod tests {
         match out {
             Outcome::NonFinite { t } => assert!(t <= 0.5 && y[0].is_finite()),
             other => panic!("unexpected {other:?}"),
+        }
+        // A system that has no derivative past t = 0.5 says so (no NaN needed): both integrators halt
+        // at an accepted state before it, with that state's time, and do not evaluate past the halt.
+        struct RefusesAfter(usize);
+        impl OdeSystem for RefusesAfter {
+            fn dim(&self) -> usize {
+                1
+            }
+            fn rhs(&mut self, t: f64, _y: &[f64], dydt: &mut [f64]) -> Control {
+                if t > 0.5 {
+                    self.0 += 1;
+                    return Control::Stop;
+                }
+                dydt[0] = 1.0;
+                Control::Continue
+            }
+        }
+        for method in [Method::Dopri5, Method::Dop853] {
+            let mut ode = Integrator::new(method, 1, Dopri5Settings::default()).expect("valid");
+            let mut sys = RefusesAfter(0);
+            let mut y = [0.0];
+            let out = ode
+                .integrate(&mut sys, 0.0, 1.0, &mut y, |_| Control::Continue)
+                .expect("valid");
+            match out {
+                Outcome::Halted { t } => {
+                    assert!(
+                        t <= 0.5 && (y[0] - t).abs() < 1e-12,
+                        "{method:?}: {t}, {y:?}"
+                    );
+                    assert_eq!(
+                        sys.0, 1,
+                        "{method:?}: evaluated {} times past the halt",
+                        sys.0
+                    );
+                }
+                other => panic!("{method:?}: unexpected {other:?}"),
+            }
         }
         // Non-finite from the start.
         let mut y = [f64::NAN];

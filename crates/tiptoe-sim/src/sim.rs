@@ -139,18 +139,13 @@ impl<P: Plant, L: ControlLaw + ?Sized> OdeSystem for ClosedLoop<'_, '_, P, L> {
         2 * self.n
     }
 
-    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) {
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Control {
         let n = self.n;
-        if self.failure.is_some() {
-            dx.fill(f64::NAN);
-            return;
-        }
         if self.servo.is_continuous() {
             if let Err(e) = self.servo.output(t, x) {
-                self.failure = Some((t, e));
-                // stops the integrator, which reports a non-finite state; the failure is the outcome
-                dx.fill(f64::NAN);
-                return;
+                // the law cannot act here: the integrator halts at the last accepted state
+                self.failure.get_or_insert((t, e));
+                return Control::Stop;
             }
         }
         let tau = self.servo.actuate(&x[n..]);
@@ -159,19 +154,22 @@ impl<P: Plant, L: ControlLaw + ?Sized> OdeSystem for ClosedLoop<'_, '_, P, L> {
             .plant
             .forward_dynamics(&x[..n], &x[n..], tau, &mut self.qdd)
         {
-            Ok(()) => dx[n..].copy_from_slice(&self.qdd),
+            Ok(()) => {
+                dx[n..].copy_from_slice(&self.qdd);
+                Control::Continue
+            }
             Err(why) => {
                 self.diverged.get_or_insert((t, why));
-                dx.fill(f64::NAN);
+                Control::Stop
             }
         }
     }
 
     fn step_accepted(&mut self, t_old: f64, t: f64, x: &[f64]) -> Control {
-        if self.failure.is_none() {
-            if let Err(e) = self.servo.step_accepted(t_old, t, x) {
-                self.failure = Some((t, e));
-            }
+        if let Err(e) = self.servo.step_accepted(t_old, t, x) {
+            // the law's update failed: stop after this step, the failure is the outcome
+            self.failure.get_or_insert((t, e));
+            return Control::Stop;
         }
         let n = self.n;
         match self.plant.fall(&x[..n], &x[n..]) {
@@ -433,8 +431,14 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
         match res {
             Ok(OdeOutcome::Completed) => {}
             Ok(OdeOutcome::Stopped { t }) => {
-                let (tf, reason) = fell.take().unwrap_or((t, "stopped".into()));
-                outcome = Outcome::Fell { t: tf, reason };
+                outcome = match (&failure, fell.take()) {
+                    (Some((te, e)), _) => fail(*te, e.clone()),
+                    (None, Some((tf, reason))) => Outcome::Fell { t: tf, reason },
+                    (None, None) => Outcome::Fell {
+                        t,
+                        reason: "stopped".into(),
+                    },
+                };
                 break;
             }
             Ok(OdeOutcome::StepSizeTooSmall { t }) => {
@@ -447,6 +451,11 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
             }
             Ok(OdeOutcome::TooManySteps { t }) => {
                 outcome = integrator_stop(t, DivergeCause::TooManySteps);
+                break;
+            }
+            // the law could not act, or the dynamics do not exist: the system says which
+            Ok(OdeOutcome::Halted { t }) => {
+                outcome = integrator_stop(t, DivergeCause::SingularMassMatrix);
                 break;
             }
             Err(e) => {

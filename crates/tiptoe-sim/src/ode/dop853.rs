@@ -27,8 +27,8 @@
 #![allow(clippy::excessive_precision)]
 
 use super::{
-    all_finite, check_settings, eps, Control, Dense, Dopri5Settings, OdeError, OdeSystem, Outcome,
-    Stats, Step,
+    all_finite, check_settings, eps, eval, Control, Dense, Dopri5Settings, Eval, OdeError,
+    OdeSystem, Outcome, Stats, Step,
 };
 
 /// Number of stages of the propagated solution (the 13th, FSAL, is the derivative at the new point).
@@ -403,8 +403,7 @@ impl Dop853 {
     }
 
     /// Evaluates stages `from..to` of a step of size `h` from `(t, y)`; stage `s` at `t + c_s h` and
-    /// `y + h Σ_j a_s,j k_j` (stage 12 at `y_new`, which it leaves in `y_new`). Returns whether all is
-    /// finite.
+    /// `y + h Σ_j a_s,j k_j` (stage 12 at `y_new`, which it leaves in `y_new`).
     fn stages<S: OdeSystem + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -412,7 +411,7 @@ impl Dop853 {
         h: f64,
         y: &[f64],
         range: std::ops::Range<usize>,
-    ) -> bool {
+    ) -> Eval {
         let n = self.dim;
         let Self {
             k,
@@ -433,18 +432,18 @@ impl Dop853 {
                 *yi = y[i] + h * acc;
             }
             if !all_finite(target) {
-                return false;
+                return Eval::NonFinite;
             }
             let ts = if s == STAGES { t + h } else { t + C[s] * h };
             let (_, rest) = k.split_at_mut(s * n);
             let ks = &mut rest[..n];
-            sys.rhs(ts, target, ks);
             stats.evaluations += 1;
-            if !all_finite(ks) {
-                return false;
+            let e = eval(sys, ts, target, ks);
+            if e != Eval::Finite {
+                return e;
             }
         }
-        true
+        Eval::Finite
     }
 
     /// The 8th-order solution of the step into `y_new` (without evaluating the FSAL stage).
@@ -494,9 +493,10 @@ impl Dop853 {
         t: f64,
         h: f64,
         y: &[f64],
-    ) -> bool {
-        if !self.stages(sys, t, h, y, STAGES + 1..STAGES_DENSE) {
-            return false;
+    ) -> Eval {
+        let e = self.stages(sys, t, h, y, STAGES + 1..STAGES_DENSE);
+        if e != Eval::Finite {
+            return e;
         }
         let n = self.dim;
         let (k, F) = (&self.k, &mut self.dense);
@@ -516,7 +516,7 @@ impl Dop853 {
                 F[(3 + r) * n + i] = h * acc;
             }
         }
-        true
+        Eval::Finite
     }
 
     /// DOP853's `HINIT`: a first step from the sizes of y, f(t0, y) and an estimate of the second
@@ -544,7 +544,9 @@ impl Dop853 {
             *ys = yi + h * f;
         }
         let (f0, f1) = self.k.split_at_mut(n);
-        sys.rhs(t0 + h, &self.y_stage, &mut f1[..n]);
+        // a system that cannot act at the trial point leaves f1 as it is: the estimate then rests
+        // on f0, and the first step's own stages report the halt
+        let _ = sys.rhs(t0 + h, &self.y_stage, &mut f1[..n]);
         self.stats.evaluations += 1;
         let der2 = rms(&mut (0..n).map(|i| ((f1[i] - f0[i]) / sc(y[i])).powi(2))) / h;
         let der12 = der2.abs().max(dnf);
@@ -582,10 +584,9 @@ impl Dop853 {
         if !all_finite(y) {
             return Ok(Outcome::NonFinite { t: t0 });
         }
-        sys.rhs(t0, y, &mut self.k[..n]);
         self.stats.evaluations += 1;
-        if !all_finite(&self.k[..n]) {
-            return Ok(Outcome::NonFinite { t: t0 });
+        if let Some(o) = eval(sys, t0, y, &mut self.k[..n]).outcome(t0) {
+            return Ok(o);
         }
         let span = t1 - t0;
         let hmax = span.min(self.settings.max_step.unwrap_or(0.1 * span));
@@ -611,9 +612,9 @@ impl Dop853 {
                 return Ok(Outcome::TooManySteps { t });
             }
             attempts += 1;
-            if !self.stages(sys, t, h, y, 1..STAGES) {
+            if let Some(o) = self.stages(sys, t, h, y, 1..STAGES).outcome(t) {
                 self.h = Some(h);
-                return Ok(Outcome::NonFinite { t });
+                return Ok(o);
             }
             self.solution(h, y);
             if !all_finite(&self.y_new) {
@@ -635,11 +636,14 @@ impl Dop853 {
             // accepted: the FSAL stage at y_new, then dense output if wanted
             let t_new = if done { t1 } else { t + h };
             let (_, rest) = self.k.split_at_mut(STAGES * n);
-            sys.rhs(t_new, &self.y_new, &mut rest[..n]);
             self.stats.evaluations += 1;
-            if !all_finite(&rest[..n]) || (self.dense_output && !self.dense_output(sys, t, h, y)) {
+            let mut e = eval(sys, t_new, &self.y_new, &mut rest[..n]);
+            if e == Eval::Finite && self.dense_output {
+                e = self.dense_output(sys, t, h, y);
+            }
+            if let Some(o) = e.outcome(t) {
                 self.h = Some(h);
-                return Ok(Outcome::NonFinite { t });
+                return Ok(o);
             }
             self.stats.steps += 1;
             // h / max(1/6, min(3, err^(1/8)/0.9)). On a step shortened to land on t1 the growth limit
@@ -710,17 +714,21 @@ impl Dop853 {
             return Err(OdeError::ZeroSteps);
         }
         let n = self.dim;
-        sys.rhs(t0, y, &mut self.k[..n]);
         self.stats.evaluations += 1;
+        if let Some(o) = eval(sys, t0, y, &mut self.k[..n]).outcome(t0) {
+            return Ok(o);
+        }
         let h = (t1 - t0) / steps as f64;
         let mut t = t0;
         for i in 1..=steps {
             let t_new = if i == steps { t1 } else { t0 + i as f64 * h };
             let h = t_new - t;
-            if !self.stages(sys, t, h, y, 1..STAGES + 1)
-                || (self.dense_output && !self.dense_output(sys, t, h, y))
-            {
-                return Ok(Outcome::NonFinite { t });
+            let mut e = self.stages(sys, t, h, y, 1..STAGES + 1);
+            if e == Eval::Finite && self.dense_output {
+                e = self.dense_output(sys, t, h, y);
+            }
+            if let Some(o) = e.outcome(t) {
+                return Ok(o);
             }
             self.stats.steps += 1;
             let by_system = sys.step_accepted(t, t_new, &self.y_new);
@@ -946,8 +954,9 @@ mod tests {
         fn dim(&self) -> usize {
             1
         }
-        fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) {
+        fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) -> Control {
             dydt[0] = y[0] * y[0];
+            Control::Continue
         }
     }
 
