@@ -1,6 +1,6 @@
 //! The noise realisations pinned: the sensor noise of Figs 10 and 11 (§5.5) comes from ChaCha8 seeded
-//! with `sensors.seed`, one standard normal variate per control tick by Box-Muller on two uniform
-//! draws. Its stream is a property of the `rand` and `rand_chacha` crates (the ChaCha8 key stream and
+//! with `sensors.seed`, one standard normal variate per draw (by default one draw per control tick) by
+//! Box-Muller on two uniform draws. Its stream is a property of the `rand` and `rand_chacha` crates (the ChaCha8 key stream and
 //! the conversion of 64 random bits to an f64 in [0, 1)), so a dependency upgrade could change it, and
 //! with it every noisy result, without any test of the physics noticing.
 //!
@@ -64,7 +64,9 @@ fn fig10s_noise_response_at_t_0() {
     let (q1, qd1) = at_0(0.08);
     let (q1_clean, qd1_clean) = at_0(0.0);
     let got = [q1 - q1_clean, qd1 - qd1_clean];
-    let want: [f64; 2] = [-5.507644023597371e-4, -3.0138270724003394e-3];
+    // Recorded when the q1 error became the exact integral of the q̇1 noise up to the reading (issue
+    // 14's servo; it had been ahead by one period's draw: -5.507644023597371e-4, -3.0138270724003394e-3)
+    let want: [f64; 2] = [-5.422803841757867e-4, -2.993277122646111e-3];
     for (name, (g, w)) in ["q1", "qd1"].iter().zip(got.iter().zip(want)) {
         // A different realisation changes these by their own size; 1e-9 relative leaves room only
         // for the last bits of the libm functions and the integrator's arithmetic on another machine.
