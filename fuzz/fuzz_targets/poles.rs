@@ -5,7 +5,7 @@
 #![allow(non_snake_case)]
 
 use libfuzzer_sys::fuzz_target;
-use tiptoe_core::design::{Design, MotionGains, PoleSet, ZeroSet};
+use tiptoe_core::design::{Design, LinearPlant, MotionGains, PoleSet, ZeroSet};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
@@ -31,9 +31,9 @@ fuzz_target!(|data: &[u8]| {
     let Tc = (-Y2 / Y1).sqrt();
     for filtered in [true, false] {
         let d = if filtered {
-            Design::new(&poles, &zeros, Y1, Y2, Tc)
+            Design::new(&poles, &zeros, &LinearPlant::with_Tc(Y1, Y2, Tc))
         } else {
-            Design::new_unfiltered(&poles, &zeros, Y1, Y2, Tc)
+            Design::new_unfiltered(&poles, &zeros, &LinearPlant::with_Tc(Y1, Y2, Tc))
         };
         if let Ok(d) = d {
             let g = d.gains;

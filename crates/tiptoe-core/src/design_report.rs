@@ -10,7 +10,7 @@
 
 use serde_json::{json, Value};
 
-use crate::design::{Design, MotionGains, PoleSet, TransferFunction, ZeroSet};
+use crate::design::{Design, LinearPlant, MotionGains, PoleSet, TransferFunction, ZeroSet};
 use crate::state_space::StateSpace;
 use crate::step_info::StepInfo;
 use crate::units::{y2_unit, BalanceUnits};
@@ -74,9 +74,9 @@ impl DesignReport {
         let b = Balance::at(model, &mut Workspace::new(model), motion, q, qd)?;
         let (poles, zeros) = (&req.poles, &req.zeros);
         let design = if req.filtered {
-            Design::new(poles, zeros, b.Y1, b.Y2, b.Tc)?
+            Design::new(poles, zeros, &LinearPlant::with_Tc(b.Y1, b.Y2, b.Tc))?
         } else {
-            Design::new_unfiltered(poles, zeros, b.Y1, b.Y2, b.Tc)?
+            Design::new_unfiltered(poles, zeros, &LinearPlant::with_Tc(b.Y1, b.Y2, b.Tc))?
         };
         let unit = y2_unit(model, motion);
         let plant = StateSpace::balance_plant(b.Y1, b.Y2, unit);

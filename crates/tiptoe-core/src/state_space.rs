@@ -243,13 +243,10 @@ mod tests {
 
     fn flywheel() -> Design {
         let (Y1, Y2) = (4.0, -0.407747);
-        let Tc = f64::sqrt(-Y2 / Y1);
         Design::new(
             &PoleSet::parse("-1/Tc,-20,-20,-20").unwrap(),
             &ZeroSet::parse("-20,-20").unwrap(),
-            Y1,
-            Y2,
-            Tc,
+            &crate::design::LinearPlant::new(Y1, Y2),
         )
         .unwrap()
     }

@@ -167,7 +167,7 @@ fn argmin(v: impl Iterator<Item = f64>) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::design::{Design, PoleSet, ZeroSet, C64};
+    use crate::design::{Design, LinearPlant, PoleSet, ZeroSet, C64};
 
     #[test]
     fn first_order_lag_has_the_textbook_numbers() {
@@ -204,8 +204,8 @@ mod tests {
         let Tc = f64::sqrt(-Y2 / Y1);
         let p = PoleSet::parse("-1/Tc,-20,-20,-20").unwrap();
         let z = ZeroSet::parse("-20,-20").unwrap();
-        let raw = Design::new_unfiltered(&p, &z, Y1, Y2, Tc).unwrap();
-        let filt = Design::new(&p, &z, Y1, Y2, Tc).unwrap();
+        let raw = Design::new_unfiltered(&p, &z, &LinearPlant::with_Tc(Y1, Y2, Tc)).unwrap();
+        let filt = Design::new(&p, &z, &LinearPlant::with_Tc(Y1, Y2, Tc)).unwrap();
         let si_raw = StepInfo::of_transfer_function(&raw.tf_without_filter).unwrap();
         let si_filt = StepInfo::of_transfer_function(&filt.tf_with_filter).unwrap();
         assert!(si_raw.undershoot > 1.0, "{si_raw:?}");

@@ -4,7 +4,8 @@
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use tiptoe_core::design::{
-    check_realised, pole_mismatch, Design, MotionGains, PoleSet, ZeroSet, C64, MAX_POLE,
+    check_realised, pole_mismatch, Design, LinearPlant, MotionGains, PoleSet, ZeroSet, C64,
+    MAX_POLE,
 };
 use tiptoe_core::{
     balanced_q1, crba, forward_dynamics, h_and_c, rnea, try_crba, try_h_and_c, try_rnea, Balance,
@@ -369,16 +370,16 @@ fn one_pole_validation_and_computed_back_poles_checked() {
     // the paper's design passes the check; a pole set at the limit does too
     let (y1, y2): (f64, f64) = (4.0, -0.407_747);
     let tc = (-y2 / y1).sqrt();
-    let d = Design::new(&p, &ZeroSet::parse("-20,-20").unwrap(), y1, y2, tc).unwrap();
+    let plant = LinearPlant::new(y1, y2);
+    assert_eq!(plant.Tc, tc);
+    let d = Design::new(&p, &ZeroSet::parse("-20,-20").unwrap(), &plant).unwrap();
     let lambda = p.resolve(tc).unwrap();
     let back = d.poles.map(|[re, im]| C64::new(re, im));
     assert!(pole_mismatch(&lambda, &back) < 1e-4);
     assert!(Design::new(
         &PoleSet::parse("-1e5,-1e5,-1e5,-1e5").unwrap(),
         &ZeroSet::none(),
-        y1,
-        y2,
-        tc
+        &plant
     )
     .is_ok());
     // computed-back poles far from the requested ones, or unstable: an error that lists both

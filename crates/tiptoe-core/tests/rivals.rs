@@ -11,7 +11,7 @@ use tiptoe_core::controllers::conformance::{
 };
 use tiptoe_core::controllers::grizzle2005::{Grizzle2005, Grizzle2005Settings};
 use tiptoe_core::controllers::lqr::{design_at, Lqr, LqrSettings};
-use tiptoe_core::design::{ramp_tracking_alpha1, PoleSet};
+use tiptoe_core::design::{ramp_tracking_alpha1, LinearPlant, PoleSet};
 use tiptoe_core::{
     balanced_q1, forward_dynamics, Balance, BalanceMotion, ControlLaw, Model, Sensed, Workspace,
 };
@@ -271,7 +271,10 @@ fn azad_desired_momentum_is_the_ramp_tracking_alpha1() {
     )
     .unwrap();
     let coeffs = poles.placement().coefficients(b.Tc).unwrap();
-    let k = poles.placement().gains(b.Tc, b.Y1, b.Y2).unwrap();
+    let k = poles
+        .placement()
+        .gains(&LinearPlant::with_Tc(b.Y1, b.Y2, b.Tc))
+        .unwrap();
     let alpha1 = ramp_tracking_alpha1(&coeffs).unwrap();
     let c = ramp.eval(t);
     let u = c.q + alpha1 * c.qd;

@@ -55,8 +55,8 @@ use crate::balance::{Balance, BalanceMotion};
 use crate::balance_torques::{self, momentum_rows, Demand, TorquePath};
 use crate::controllers::{ControlFailure, ControlLaw, Sensed};
 use crate::design::{
-    gains_from_coefficients, BalanceGains, FeedforwardGains, MotionGains, PolePlacement, PoleSet,
-    ZeroSet,
+    gains_from_coefficients, BalanceGains, FeedforwardGains, LinearPlant, MotionGains,
+    PolePlacement, PoleSet, ZeroSet,
 };
 use crate::error::{Error, Result, Unbalanceable};
 use crate::model::Model;
@@ -365,7 +365,7 @@ impl Featherstone {
         let fixed = match &settings.schedule {
             GainSchedule::Fixed { q } => {
                 let b = Balance::at(&model, &mut ws, &motion0, q, &vec![0.0; n])?;
-                Some(placement.gains(b.Tc, b.Y1, b.Y2)?)
+                Some(placement.gains(&LinearPlant::with_Tc(b.Y1, b.Y2, b.Tc))?)
             }
             GainSchedule::EveryTick => None,
         };

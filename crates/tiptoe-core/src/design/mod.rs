@@ -15,10 +15,10 @@
 //! acausal filter on: the transfer function from `qc` to `q2` is exactly `1/(1 + 0.05 s)`.
 //!
 //! ```
-//! use tiptoe_core::design::{Design, PoleSet, ZeroSet};
-//! let (Y1, Y2): (f64, f64) = (4.0, -0.407747); // flywheel on a stick at q1 = 0 (§5)
-//! let Tc = (-Y2 / Y1).sqrt(); // Eq 20: 0.319275 s
-//! let d = Design::new(&PoleSet::parse("-1/Tc,-20,-20,-20")?, &ZeroSet::parse("-20,-20")?, Y1, Y2, Tc)?;
+//! use tiptoe_core::design::{Design, LinearPlant, PoleSet, ZeroSet};
+//! // the flywheel on a stick at q1 = 0 (§5): Y1, Y2, and Tc from Eq 20, 0.319275 s
+//! let plant = LinearPlant::new(4.0, -0.407747);
+//! let d = Design::new(&PoleSet::parse("-1/Tc,-20,-20,-20")?, &ZeroSet::parse("-20,-20")?, &plant)?;
 //! assert!((d.alpha1 - 0.1).abs() < 1e-12 && (d.alpha2 - 0.0025).abs() < 1e-12);
 //! assert!((d.dc_gain - 1.0).abs() < 1e-12);
 //! assert!((d.ramp_delay.unwrap() - 0.05).abs() < 1e-12);
@@ -51,6 +51,36 @@ pub(crate) fn no_neg_zero(x: f64) -> f64 {
         0.0
     } else {
         x
+    }
+}
+
+/// The linearised plant of §4.1 at the configuration of interest, as one value: its two gains
+/// Y1 (rad/(N·m·s²)) and Y2 (rad/(N·m)) of Eq 12 and the time constant of toppling Tc (s), which
+/// resolves a `-1/Tc` pole and which Eq 20 ties to them (Tc² = -Y2/Y1). A controller may design with a
+/// Tc other than Eq 20's (a latched one where c_y ≤ 0): [`LinearPlant::with_Tc`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LinearPlant {
+    /// Y1 (rad/(N·m·s²)), Eq 12.
+    pub Y1: f64,
+    /// Y2 (rad/(N·m)), Eq 12.
+    pub Y2: f64,
+    /// Tc (s).
+    pub Tc: f64,
+}
+
+impl LinearPlant {
+    /// The plant with Tc = √(-Y2/Y1) (Eq 20); NaN where that is not real (the design checks it).
+    pub fn new(Y1: f64, Y2: f64) -> LinearPlant {
+        LinearPlant {
+            Y1,
+            Y2,
+            Tc: (-Y2 / Y1).sqrt(),
+        }
+    }
+
+    /// The plant with the Tc given (s).
+    pub fn with_Tc(Y1: f64, Y2: f64, Tc: f64) -> LinearPlant {
+        LinearPlant { Y1, Y2, Tc }
     }
 }
 
@@ -125,29 +155,22 @@ impl Design {
     /// Errors: `Y1 = 0` or non-finite plant gains; `-Y2/Y1 ≤ 0` (Tc not real, §3.2); `Tc`
     /// disagreeing with Eq 20 (`Tc² = -Y2/Y1`) by more than 1e-4 relative (the closed forms of
     /// Eqs 37-40 assume it; 1e-4 allows a Tc printed to 5 or more digits); bad poles or zeros.
-    pub fn new(poles: &PoleSet, zeros: &ZeroSet, Y1: f64, Y2: f64, Tc: f64) -> Result<Design> {
-        Design::build(poles, zeros, Y1, Y2, Tc, true)
+    pub fn new(poles: &PoleSet, zeros: &ZeroSet, plant: &LinearPlant) -> Result<Design> {
+        Design::build(poles, zeros, plant, true)
     }
 
     /// As [`Design::new`], with the transfer function without the filter (Eq 38) as the chosen one.
-    pub fn new_unfiltered(
-        poles: &PoleSet,
-        zeros: &ZeroSet,
-        Y1: f64,
-        Y2: f64,
-        Tc: f64,
-    ) -> Result<Design> {
-        Design::build(poles, zeros, Y1, Y2, Tc, false)
+    pub fn new_unfiltered(poles: &PoleSet, zeros: &ZeroSet, plant: &LinearPlant) -> Result<Design> {
+        Design::build(poles, zeros, plant, false)
     }
 
     fn build(
         poles: &PoleSet,
         zeros: &ZeroSet,
-        Y1: f64,
-        Y2: f64,
-        Tc: f64,
+        plant: &LinearPlant,
         filtered: bool,
     ) -> Result<Design> {
+        let LinearPlant { Y1, Y2, Tc } = *plant;
         check_plant(Y1, Y2)?;
         let tc2 = -Y2 / Y1;
         if tc2 <= 0.0 || !tc2.is_finite() {
@@ -446,8 +469,8 @@ mod tests {
                         "{spec} Tc={Tc} a{k}"
                     );
                 }
-                let g1 = pl.gains(Tc, Y1, Y2).unwrap();
-                let g2 = BalanceGains::place(&p, Tc, Y1, Y2).unwrap();
+                let g1 = pl.gains(&LinearPlant::with_Tc(Y1, Y2, Tc)).unwrap();
+                let g2 = BalanceGains::place(&p, &LinearPlant::with_Tc(Y1, Y2, Tc)).unwrap();
                 assert!((g1.kq - g2.kq).abs() <= 1e-13 * g2.kq.abs());
                 assert!((g1.kd - g2.kd).abs() <= 1e-13 * (g2.kd.abs() + g2.kq.abs() * Y2.abs()));
             }
@@ -465,19 +488,22 @@ mod tests {
         assert!(BalanceGains::new(&a, 1e-320, Y2).is_err()); // kq overflows
         let p = PoleSet::parse("-1/Tc,-20,-20,-20").unwrap();
         let z = ZeroSet::parse("-20,-20").unwrap();
-        assert!(
-            design_err_text(Design::new(&p, &z, 0.0, Y2, tc()).unwrap_err()).starts_with("Y1 = 0")
-        );
+        assert!(design_err_text(
+            Design::new(&p, &z, &LinearPlant::with_Tc(0.0, Y2, tc())).unwrap_err()
+        )
+        .starts_with("Y1 = 0"));
         // c_y < 0 (Y2/Y1 > 0): Tc not real.
-        assert!(
-            design_err_text(Design::new(&p, &z, Y1, -Y2, tc()).unwrap_err()).contains("not real")
-        );
+        assert!(design_err_text(
+            Design::new(&p, &z, &LinearPlant::with_Tc(Y1, -Y2, tc())).unwrap_err()
+        )
+        .contains("not real"));
         // Tc inconsistent with Eq 20 (a 20 % error belongs in the simulator's model-error study).
-        assert!(
-            design_err_text(Design::new(&p, &z, Y1, Y2, 1.2 * tc()).unwrap_err()).contains("Eq 20")
-        );
+        assert!(design_err_text(
+            Design::new(&p, &z, &LinearPlant::with_Tc(Y1, Y2, 1.2 * tc())).unwrap_err()
+        )
+        .contains("Eq 20"));
         // The ERRATA's rounded 0.319275 is accepted (2e-6 relative in Tc²).
-        assert!(Design::new(&p, &z, Y1, Y2, 0.319275).is_ok());
+        assert!(Design::new(&p, &z, &LinearPlant::with_Tc(Y1, Y2, 0.319275)).is_ok());
     }
 
     // ---------------------------------------------------------------- Eq 29 poles reproduced
@@ -507,7 +533,11 @@ mod tests {
             let want = PoleSet::parse(spec).unwrap().resolve(Tc).unwrap();
             let scale = want.iter().map(|p| p.norm()).fold(0.0, f64::max);
             for (y1, y2) in [(Y1, Y2), (-1.5, 0.3), (40.0, -0.01)] {
-                let d = BalanceGains::place(&PoleSet::parse(spec).unwrap(), Tc, y1, y2).unwrap();
+                let d = BalanceGains::place(
+                    &PoleSet::parse(spec).unwrap(),
+                    &LinearPlant::with_Tc(y1, y2, Tc),
+                )
+                .unwrap();
                 let got = closed_loop_poles(&d, y1, y2).unwrap();
                 let err = match_err(&want, &got, scale);
                 assert!(
@@ -631,9 +661,7 @@ mod tests {
         let d = Design::new(
             &PoleSet::parse("-1/Tc,-20,-20,-20").unwrap(),
             &ZeroSet::parse("-20,-20").unwrap(),
-            Y1,
-            Y2,
-            Tc,
+            &LinearPlant::with_Tc(Y1, Y2, Tc),
         )
         .unwrap();
         // DC gain N(0)/D(0) = a0/a0: exactly 1. Ramp delay (Tc + 0.15) - (Tc + 0.1): a few ulps.
@@ -692,7 +720,8 @@ mod tests {
         );
         // Unfiltered design: the zeros are the chosen ones plus ±1/Tc; -1/Tc cancels the pole, so
         // the reduced TF is (1 - Tc s)(1 + α1 s + α2 s²)/(1 + s/20)³ ... here with no zeros chosen.
-        let d = Design::new_unfiltered(&p, &ZeroSet::none(), Y1, Y2, Tc).unwrap();
+        let d = Design::new_unfiltered(&p, &ZeroSet::none(), &LinearPlant::with_Tc(Y1, Y2, Tc))
+            .unwrap();
         assert!(!d.filtered && d.zeros.len() == 2);
         assert_eq!(d.dc_gain, 1.0);
         // Ramp delay a1/a0 - α1 = (Tc + 0.15) - 0.
@@ -828,9 +857,7 @@ mod tests {
         let d = Design::new(
             &PoleSet::parse("-1/Tc,-20,-20,-20").unwrap(),
             &ZeroSet::parse("-20,-20").unwrap(),
-            Y1,
-            Y2,
-            Tc,
+            &LinearPlant::with_Tc(Y1, Y2, Tc),
         )
         .unwrap();
         let A = closed_loop_matrix(&d.gains, Y1, Y2);
@@ -880,7 +907,8 @@ mod tests {
         // must also start in the wrong direction (non-minimum phase zero at +1/Tc, Fig 4).
         let Tc = tc();
         let p = PoleSet::parse("-3+2i,-4,-6").unwrap();
-        let d = Design::new_unfiltered(&p, &ZeroSet::none(), Y1, Y2, Tc).unwrap();
+        let d = Design::new_unfiltered(&p, &ZeroSet::none(), &LinearPlant::with_Tc(Y1, Y2, Tc))
+            .unwrap();
         let tf = &d.tf_without_filter;
         let poles = p.resolve(Tc).unwrap();
         let dd = tf.den.derivative();
@@ -931,9 +959,9 @@ mod tests {
         for (ps, zs, filtered) in cases {
             let (p, z) = (PoleSet::parse(ps).unwrap(), ZeroSet::parse(zs).unwrap());
             let d = if filtered {
-                Design::new(&p, &z, Y1, Y2, Tc)
+                Design::new(&p, &z, &LinearPlant::with_Tc(Y1, Y2, Tc))
             } else {
-                Design::new_unfiltered(&p, &z, Y1, Y2, Tc)
+                Design::new_unfiltered(&p, &z, &LinearPlant::with_Tc(Y1, Y2, Tc))
             }
             .unwrap();
             let ff = FeedforwardGains {
@@ -1027,7 +1055,7 @@ mod tests {
             let p = PoleSet::new(spec).unwrap();
             let want = p.resolve(Tc).unwrap();
             let a = characteristic_coefficients(&want).unwrap();
-            let g = p.placement().gains(Tc, Y1r, Y2r).unwrap();
+            let g = p.placement().gains(&LinearPlant::with_Tc(Y1r, Y2r, Tc)).unwrap();
             // (1) Eq 33 into Eq 30 gives back a (see eq33_satisfies_eq30 for the bound).
             let back = g.characteristic_coefficients(Y1r, Y2r);
             let (_, e) = expand_roots(&want);

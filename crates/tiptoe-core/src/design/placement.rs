@@ -93,11 +93,11 @@ impl PolePlacement {
         Ok([p[0], p[1], p[2], p[3]])
     }
 
-    /// The gains of Eq 33 at `Tc` (s), `Y1` (rad/(N·m·s²)), `Y2` (rad/(N·m)). Allocation-free
+    /// The gains of Eq 33 for the linearised plant (its Tc resolving `-1/Tc`). Allocation-free
     /// unless it fails. Errors: as [`PolePlacement::coefficients`] and [`BalanceGains::new`].
     #[inline]
-    pub fn gains(&self, Tc: f64, Y1: f64, Y2: f64) -> Result<BalanceGains> {
-        BalanceGains::new(&self.coefficients(Tc)?, Y1, Y2)
+    pub fn gains(&self, plant: &LinearPlant) -> Result<BalanceGains> {
+        BalanceGains::new(&self.coefficients(plant.Tc)?, plant.Y1, plant.Y2)
     }
 }
 
@@ -166,10 +166,11 @@ impl BalanceGains {
         }
     }
 
-    /// Pole placement in one call: the gains placing `poles` (Eqs 31-33), `Tc` in s resolving
-    /// `-1/Tc`.
-    pub fn place(poles: &PoleSet, Tc: f64, Y1: f64, Y2: f64) -> Result<BalanceGains> {
-        BalanceGains::new(&characteristic_coefficients(&poles.resolve(Tc)?)?, Y1, Y2)
+    /// Pole placement in one call: the gains placing `poles` (Eqs 31-33) on the linearised plant,
+    /// its Tc resolving `-1/Tc`.
+    pub fn place(poles: &PoleSet, plant: &LinearPlant) -> Result<BalanceGains> {
+        let a = characteristic_coefficients(&poles.resolve(plant.Tc)?)?;
+        BalanceGains::new(&a, plant.Y1, plant.Y2)
     }
 
     /// The coefficients `[a0, a1, a2, a3]` of the closed-loop characteristic polynomial that these
