@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
-use tiptoe_core::{BalanceMotion, Model};
+use tiptoe_core::BalanceMotion;
 use tiptoe_sim::atlas::{curves, render_heat_maps, Atlas, AtlasAxis, AtlasPath, AtlasSettings};
 use tiptoe_sim::output::OutputDir;
 use tiptoe_sim::plot::render;
@@ -106,7 +106,7 @@ fn parse_range(range: Option<&str>, joints: &[usize]) -> Result<Vec<AtlasAxis>> 
 }
 
 pub fn run(a: &AtlasArgs) -> Result<()> {
-    let model = Model::from_file(a.model)?;
+    let model = tiptoe_sim::bundled::load_model(a.model)?;
     let n = model.dof();
     let joints = parse_over(a.over, n)?;
     let axes = parse_range(a.range, &joints)?;

@@ -21,7 +21,7 @@ pub struct Resolved {
 }
 
 pub fn resolve(path: &Path, s: &StateArgs) -> Result<Resolved> {
-    let model = Model::from_file(path)?;
+    let model = tiptoe_sim::bundled::load_model(path)?;
     let n = model.dof();
     let q = s.q.clone().unwrap_or_else(|| vec![0.0; n]);
     let qd = s.qd.clone().unwrap_or_else(|| vec![0.0; n]);

@@ -58,7 +58,7 @@ pub struct StateArgs {
 enum Command {
     /// Equation of motion (H, C) and the balance model (Y1, Y2, Y3, Tc, Gv) of a robot at one state.
     Inspect {
-        /// The robot model file (TOML or JSON).
+        /// The robot model file (TOML or JSON), or a bundled model's name (flywheel).
         model: PathBuf,
         #[command(flatten)]
         state: StateArgs,
@@ -68,7 +68,7 @@ enum Command {
     },
     /// Design the balance controller by pole placement (Eqs 30-33) and analyse the closed loop.
     Design {
-        /// The robot model file (TOML or JSON).
+        /// The robot model file (TOML or JSON), or a bundled model's name (flywheel).
         model: PathBuf,
         #[command(flatten)]
         state: StateArgs,
@@ -118,7 +118,7 @@ enum Command {
     /// Simulate one scenario file and write its trajectory, metrics, plots and resolved scenario.
     #[command(after_help = OUT_POLICY)]
     Run {
-        /// The scenario file (TOML).
+        /// The scenario file (TOML), or a bundled scenario's name (fig05-tracking).
         scenario: PathBuf,
         /// Output folder (default `out/NAME`, NAME the scenario's name); an earlier run's folder
         /// there is replaced whole (see below).
@@ -162,7 +162,7 @@ enum Command {
     /// curves over one joint, heat maps over two, with the impossible (|Gv| small) and ill-posed (c_y ≤ 0)
     /// regions marked; writes atlas.csv, atlas.png and atlas.svg into --out (replaced whole).
     Atlas {
-        /// The robot model file (TOML or JSON).
+        /// The robot model file (TOML or JSON), or a bundled model's name (flywheel).
         model: PathBuf,
         /// The joints to vary: q2, or q2,q3.
         #[arg(long)]
@@ -197,7 +197,8 @@ enum Command {
         /// Output folder; an earlier reproduction there is replaced whole (see below).
         #[arg(long, default_value = "results")]
         out: PathBuf,
-        /// Directory of scenario files (default ./scenarios).
+        /// Directory of scenario files (default ./scenarios when it is a folder, else the scenarios,
+        /// trade-off studies and sweeps built into tiptoe).
         #[arg(long)]
         scenarios: Option<PathBuf>,
         /// Run even if a run's estimated size passes the limits (see `tiptoe run --help`).
@@ -243,8 +244,36 @@ fn animate_command(
     animate::run(&a).map(|()| ExitCode::SUCCESS)
 }
 
+/// A model argument: a file, or the bare name of a bundled model (`flywheel`).
+fn model_arg(p: PathBuf) -> PathBuf {
+    tiptoe_sim::bundled::by_name(&p, "models", "toml")
+}
+
+/// A scenario argument: a file, or the bare name of a bundled scenario (`fig05-tracking`).
+fn scenario_arg(p: PathBuf) -> PathBuf {
+    tiptoe_sim::bundled::by_name(&p, "scenarios", "toml")
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let mut cli = Cli::parse();
+    // bare names of bundled files (see tiptoe_sim::bundled for the lookup order)
+    match &mut cli.command {
+        Command::Inspect { model, .. }
+        | Command::Design { model, .. }
+        | Command::Atlas { model, .. } => *model = model_arg(std::mem::take(model)),
+        Command::Import { urdf, .. } => {
+            *urdf = tiptoe_sim::bundled::by_name(urdf, "models/urdf", "urdf")
+        }
+        Command::Run { scenario, .. } => *scenario = scenario_arg(std::mem::take(scenario)),
+        Command::Animate { input, .. } => *input = scenario_arg(std::mem::take(input)),
+        Command::Sweep(a) => {
+            if let Some(f) = a.file.take() {
+                let named = tiptoe_sim::bundled::by_name(&f, "sweeps", "toml");
+                a.file = Some(if named == f { scenario_arg(f) } else { named });
+            }
+        }
+        Command::Reproduce { .. } => {}
+    }
     let result = match cli.command {
         Command::Inspect { model, state, json } => inspect::run(&model, &state, json),
         Command::Design {

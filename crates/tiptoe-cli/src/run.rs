@@ -11,19 +11,82 @@ use tiptoe_sim::runner::{run_set, write_results, SetRun};
 use tiptoe_sim::scenario::ScenarioSet;
 use tiptoe_sim::tradeoff::Tradeoff;
 
-/// The trade-off studies beside the scenarios: `DIR/tradeoff/*.toml` (none if the folder is absent).
-fn tradeoff_files(dir: &Path) -> Result<Vec<PathBuf>> {
-    let sub = dir.join("tradeoff");
-    if !sub.is_dir() {
-        return Ok(Vec::new());
-    }
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&sub)
-        .with_context(|| format!("reading {}", sub.display()))?
+/// The `*.toml` files directly in a folder on disk, sorted.
+fn toml_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading {}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
     files.sort();
     Ok(files)
+}
+
+/// Where `reproduce` finds the paper's files: a folder on disk, or those built into tiptoe.
+enum Scenarios {
+    /// `--scenarios DIR`, or `./scenarios`: the scenarios in it, the trade-off studies in
+    /// `DIR/tradeoff/` and the sweeps in `DIR/../sweeps/` (each none if the folder is absent).
+    Disk(PathBuf),
+    /// The bundled `scenarios/`, `scenarios/tradeoff/` and `sweeps/` (see [`tiptoe_sim::bundled`]).
+    Bundled,
+}
+
+impl Scenarios {
+    /// `--scenarios DIR` when given, else `./scenarios` when it is a folder, else the bundled files.
+    fn choose(given: Option<PathBuf>) -> Scenarios {
+        match given {
+            Some(dir) => Scenarios::Disk(dir),
+            None if Path::new("scenarios").is_dir() => Scenarios::Disk(PathBuf::from("scenarios")),
+            None => Scenarios::Bundled,
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            Scenarios::Disk(dir) => dir.display().to_string(),
+            Scenarios::Bundled => "the scenarios built into tiptoe".to_string(),
+        }
+    }
+
+    fn scenarios(&self) -> Result<Vec<PathBuf>> {
+        match self {
+            Scenarios::Disk(dir) => toml_files(dir)
+                .with_context(|| format!("reading the scenarios directory {}", dir.display())),
+            Scenarios::Bundled => Ok(tiptoe_sim::bundled::files_in("scenarios")),
+        }
+    }
+
+    fn tradeoffs(&self) -> Result<Vec<PathBuf>> {
+        match self {
+            Scenarios::Disk(dir) if dir.join("tradeoff").is_dir() => {
+                toml_files(&dir.join("tradeoff"))
+            }
+            Scenarios::Disk(_) => Ok(Vec::new()),
+            Scenarios::Bundled => Ok(tiptoe_sim::bundled::files_in("scenarios/tradeoff")),
+        }
+    }
+
+    fn sweeps(&self) -> Result<Vec<PathBuf>> {
+        match self {
+            Scenarios::Disk(dir) => {
+                let sweeps = dir.parent().unwrap_or(Path::new(".")).join("sweeps");
+                if sweeps.is_dir() {
+                    toml_files(&sweeps)
+                } else {
+                    Ok(Vec::new())
+                }
+            }
+            Scenarios::Bundled => Ok(tiptoe_sim::bundled::files_in("sweeps")),
+        }
+    }
+
+    /// The folder whose git checkout the provenance names.
+    fn checkout(&self) -> PathBuf {
+        match self {
+            Scenarios::Disk(dir) => dir.clone(),
+            Scenarios::Bundled => PathBuf::from("."),
+        }
+    }
 }
 
 fn describe(run: &SetRun) -> String {
@@ -105,25 +168,11 @@ pub fn run(scenario: &Path, out: Option<PathBuf>, set: &[String], allow_large: b
     Ok(())
 }
 
-/// The scenarios directory: `./scenarios`, or the one beside this source tree.
-fn default_scenarios() -> PathBuf {
-    let here = PathBuf::from("scenarios");
-    if here.is_dir() {
-        return here;
-    }
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios"))
-}
-
 pub fn reproduce(out: PathBuf, scenarios: Option<PathBuf>, allow_large: bool) -> Result<()> {
-    let dir = scenarios.unwrap_or_else(default_scenarios);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .with_context(|| format!("reading the scenarios directory {}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
+    let source = Scenarios::choose(scenarios);
+    let files = source.scenarios()?;
     if files.is_empty() {
-        bail!("no scenario files (*.toml) in {}", dir.display());
+        bail!("no scenario files (*.toml) in {}", source.describe());
     }
     // validate every scenario before running any
     let sets = files
@@ -135,13 +184,16 @@ pub fn reproduce(out: PathBuf, scenarios: Option<PathBuf>, allow_large: bool) ->
     for set in &sets {
         limits.check_set(set)?;
     }
-    let studies = tradeoff_files(&dir)?
+    let studies = source
+        .tradeoffs()?
         .iter()
         .map(Tradeoff::load)
         .collect::<Result<Vec<_>, _>>()?;
-    // the paper's studies as sweeps (sweeps/*.toml beside the scenarios folder)
-    let sweeps_dir = dir.parent().unwrap_or(Path::new(".")).join("sweeps");
-    let sweeps = crate::sweep::studies(&sweeps_dir)?;
+    // the paper's studies as sweeps
+    let sweeps = crate::sweep::studies(&source.sweeps()?)?;
+    if let Scenarios::Bundled = source {
+        eprintln!("no ./scenarios folder: reproducing with the scenarios, sweeps and models built into tiptoe");
+    }
     let staging = OutputDir::create(&out).with_context(|| format!("--out {}", out.display()))?;
     let mut runs = Vec::new();
     for set in &sets {
@@ -179,7 +231,7 @@ pub fn reproduce(out: PathBuf, scenarios: Option<PathBuf>, allow_large: bool) ->
         ));
     }
     let provenance = runs.first().map_or_else(
-        || tiptoe_sim::provenance::Provenance::collect(&dir),
+        || tiptoe_sim::provenance::Provenance::collect(&source.checkout()),
         |r| r.provenance.clone(),
     );
     let mut md = reproduction_markdown(&runs, &provenance);

@@ -166,25 +166,16 @@ pub fn run(a: SweepArgs) -> Result<()> {
     Ok(())
 }
 
-/// The paper's studies as sweeps, `DIR/*.toml` (none if the folder is absent), each prepared (its
-/// scenario read and every parameter value checked) before anything runs.
-pub fn studies(dir: &Path) -> Result<Vec<(PathBuf, Sweep)>> {
-    if !dir.is_dir() {
-        return Ok(Vec::new());
-    }
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("reading {}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
+/// The paper's studies as sweeps, from their files, each prepared (its scenario read and every
+/// parameter value checked) before anything runs.
+pub fn studies(files: &[PathBuf]) -> Result<Vec<(PathBuf, Sweep)>> {
     files
-        .into_iter()
+        .iter()
         .map(|f| {
-            let def = SweepDef::new(sweep::spec::read_sweep_file(&f)?, &[], &[])
+            let def = SweepDef::new(sweep::spec::read_sweep_file(f)?, &[], &[])
                 .with_context(|| format!("sweep {}", f.display()))?;
             let sweep = Sweep::prepare(def).with_context(|| format!("sweep {}", f.display()))?;
-            Ok((f, sweep))
+            Ok((f.clone(), sweep))
         })
         .collect()
 }

@@ -123,7 +123,7 @@ impl PyModel {
     /// Read a model file (TOML, or JSON with the same schema).
     #[staticmethod]
     fn from_file(path: PathBuf) -> PyResult<PyModel> {
-        Model::from_file(&path)
+        tiptoe_sim::bundled::load_model(&path)
             .map(|inner| PyModel { inner })
             .map_err(err)
     }

@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 pub mod animate;
 pub mod atlas;
+pub mod bundled;
 pub mod checks;
 pub mod columns;
 pub mod controller;

@@ -746,7 +746,7 @@ impl ScenarioSource {
     /// Read and parse a scenario file (serde's errors carry the line and column).
     pub fn read(path: impl AsRef<Path>) -> Result<ScenarioSource, ScenarioError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        let text = crate::bundled::read_to_string(path).map_err(|e| ScenarioError {
             file: path.display().to_string(),
             key: String::new(),
             reason: format!("cannot read the scenario: {e}"),
@@ -1085,15 +1085,20 @@ impl Scenario {
         };
         let dir = path.parent().unwrap_or(Path::new("."));
         let robot_path = dir.join(&spec.model);
-        if !robot_path.exists() {
+        if !crate::bundled::exists(&robot_path) {
             return Err(err(
                 "model",
-                format!("the model file {} does not exist", robot_path.display()),
+                format!(
+                    "the model file {} does not exist, nor is it one of the models built into tiptoe ({})",
+                    robot_path.display(),
+                    crate::bundled::list("models")
+                ),
             ));
         }
         // the model file is what the controller believes unless told otherwise; `[robot] change` makes
         // the simulated robot differ from it
-        let nominal = Model::from_file(&robot_path).map_err(|e| err("model", e.to_string()))?;
+        let nominal =
+            crate::bundled::load_model(&robot_path).map_err(|e| err("model", e.to_string()))?;
         let robot = with_changes(&nominal, &spec.robot.change, "robot.change", "", &fname)
             .map_err(|(k, r)| err(&k, r))?;
         let controller_model = match &spec.controller_model {
@@ -1103,13 +1108,17 @@ impl Scenario {
                     None => nominal.clone(),
                     Some(f) => {
                         let p = dir.join(f);
-                        if !p.exists() {
+                        if !crate::bundled::exists(&p) {
                             return Err(err(
                                 "controller_model.file",
-                                format!("the model file {} does not exist", p.display()),
+                                format!(
+                                    "the model file {} does not exist, nor is it one of the models built into tiptoe ({})",
+                                    p.display(),
+                                    crate::bundled::list("models")
+                                ),
                             ));
                         }
-                        Model::from_file(&p)
+                        crate::bundled::load_model(&p)
                             .map_err(|e| err("controller_model.file", e.to_string()))?
                     }
                 };

@@ -198,7 +198,7 @@ impl Tradeoff {
             file: path.display().to_string(),
             reason,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| spec_err(e.to_string()))?;
+        let text = crate::bundled::read_to_string(path).map_err(|e| spec_err(e.to_string()))?;
         let spec: TradeoffSpec =
             toml::from_str(&text).map_err(|e| spec_err(e.to_string().trim_end().to_string()))?;
         let scenario = path.parent().unwrap_or(Path::new(".")).join(&spec.scenario);

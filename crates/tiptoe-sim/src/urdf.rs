@@ -188,7 +188,7 @@ struct Part {
 pub fn import_file(path: impl AsRef<Path>, plane: Option<Plane>) -> Result<UrdfImport, UrdfError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| UrdfError::Read {
+    let text = crate::bundled::read_to_string(path).map_err(|e| UrdfError::Read {
         file: file.clone(),
         reason: format!("cannot read the file: {e}"),
     })?;

@@ -293,7 +293,7 @@ impl Sweep {
             o.remove("description");
             o.remove("labels");
         }
-        let text = std::fs::read_to_string(&def.scenario).unwrap_or_default();
+        let text = crate::bundled::read_to_string(&def.scenario).unwrap_or_default();
         let hashed = format!(
             "tiptoe {}\n{def_for_hash}\n{text}\n{resolved_text}",
             env!("CARGO_PKG_VERSION")

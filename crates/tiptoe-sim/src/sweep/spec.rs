@@ -347,7 +347,7 @@ struct SweepFile {
 /// Read a sweep file's `[sweep]` table, its scenario path made relative to the working directory.
 pub fn read_sweep_file(path: &Path) -> Result<SweepTable, SpecError> {
     let what = path.display().to_string();
-    let text = std::fs::read_to_string(path)
+    let text = crate::bundled::read_to_string(path)
         .map_err(|e| spec_err(&what, format!("cannot read the sweep file: {e}")))?;
     let mut t = toml::from_str::<SweepFile>(&text)
         .map_err(|e| spec_err(&what, e.to_string().trim_end().to_string()))?
@@ -358,7 +358,7 @@ pub fn read_sweep_file(path: &Path) -> Result<SweepTable, SpecError> {
 
 /// Whether a file holds a `[sweep]` table (rather than a scenario).
 pub fn is_sweep_file(path: &Path) -> bool {
-    std::fs::read_to_string(path)
+    crate::bundled::read_to_string(path)
         .ok()
         .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
         .is_some_and(|t| t.contains_key("sweep"))
