@@ -178,8 +178,8 @@ fn draw_err<E: std::fmt::Display>(e: E) -> AnimationError {
     AnimationError::Draw(e.to_string())
 }
 
-/// Column k of the trajectory at time t, linearly interpolated (the grid is non-decreasing).
-fn interpolate(t_grid: &[f64], col: &[f64], t: f64) -> f64 {
+/// A trajectory column at time t, linearly interpolated (the grid is non-decreasing; held at its ends).
+pub fn interpolate(t_grid: &[f64], col: &[f64], t: f64) -> f64 {
     let j = t_grid.partition_point(|&x| x <= t);
     if j == 0 {
         return col[0];
@@ -338,20 +338,6 @@ fn view_of(frames: &[Frame]) -> ((f64, f64), (f64, f64)) {
     ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad))
 }
 
-/// Widens one of the ranges so that a metre is as long across as up, in an area of `px` pixels.
-fn equal_aspect(view: ((f64, f64), (f64, f64)), px: (u32, u32)) -> ((f64, f64), (f64, f64)) {
-    let ((x0, x1), (y0, y1)) = view;
-    let (w, h) = (f64::from(px.0.max(1)), f64::from(px.1.max(1)));
-    let (sx, sy) = ((x1 - x0) / w, (y1 - y0) / h);
-    if sx > sy {
-        let grow = (sx * h - (y1 - y0)) / 2.0;
-        ((x0, x1), (y0 - grow, y1 + grow))
-    } else {
-        let grow = (sy * w - (x1 - x0)) / 2.0;
-        ((x0 - grow, x1 + grow), (y0, y1))
-    }
-}
-
 const ROBOT_BLUE: RGBColor = RGBColor(31, 90, 160);
 const GHOST_GREY: RGBColor = RGBColor(185, 185, 185);
 const COM_RED: RGBColor = RGBColor(200, 30, 30);
@@ -438,7 +424,7 @@ fn draw_frame<DB: DrawingBackend>(
         .titled(&anim.title, ("sans-serif", 15))
         .map_err(draw_err)?;
     let (rw, rh) = robot_area.dim_in_pixel();
-    let ((x0, x1), (y0, y1)) = equal_aspect(anim.view, (rw, rh));
+    let ((x0, x1), (y0, y1)) = crate::plot::equal_aspect(anim.view.0, anim.view.1, (rw, rh));
     let px_per_m = f64::from(rw) / (x1 - x0);
     let mut chart = ChartBuilder::on(&robot_area)
         .build_cartesian_2d(x0..x1, y0..y1)

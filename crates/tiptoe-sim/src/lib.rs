@@ -9,6 +9,7 @@ pub mod bundled;
 pub mod checks;
 pub mod columns;
 pub mod controller;
+pub mod filmstrip;
 pub mod limits;
 pub mod marks;
 pub mod metrics;

@@ -136,6 +136,39 @@ pub struct Panel {
     pub x_range: Option<(f64, f64)>,
     /// Vertical range; `None` takes the extent of the visible data plus a small margin.
     pub y_range: Option<(f64, f64)>,
+    /// Text placed at points of the data (time stamps under the frames of a film strip).
+    #[serde(default)]
+    pub notes: Vec<Note>,
+    /// A drawing to scale instead of a graph (see [`ScaleBar`]).
+    #[serde(default)]
+    pub drawing: Option<ScaleBar>,
+}
+
+/// Text at a point of a panel's data: centred on `x`, its top at `y` (data units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Note {
+    /// Horizontal position of the text's centre (data units).
+    pub x: f64,
+    /// Vertical position of the text's top (data units).
+    pub y: f64,
+    /// The text.
+    pub text: String,
+}
+
+/// A panel drawn as a picture to scale, as a film strip of the robot: no ticks, grid or box (ticks in
+/// metres across a row of frames would read as travel); one data unit as long across as up (the
+/// ranges are widened to make it so); and this bar, `length` data units long from (`x`, `y`), with
+/// `label` to its right. A drawing panel has no caption: the figure's title names it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScaleBar {
+    /// Left end of the bar (data units).
+    pub x: f64,
+    /// Height of the bar (data units).
+    pub y: f64,
+    /// Length (data units, e.g. m).
+    pub length: f64,
+    /// What the length is, e.g. `"0.5 m"`.
+    pub label: String,
 }
 
 impl Panel {
@@ -148,7 +181,25 @@ impl Panel {
             series: Vec::new(),
             x_range: None,
             y_range: None,
+            notes: Vec::new(),
+            drawing: None,
         }
+    }
+
+    /// Adds a note (text centred on `x`, its top at `y`).
+    pub fn with_note(mut self, x: f64, y: f64, text: impl Into<String>) -> Self {
+        self.notes.push(Note {
+            x,
+            y,
+            text: text.into(),
+        });
+        self
+    }
+
+    /// Makes the panel a drawing to scale with this scale bar (see [`ScaleBar`]).
+    pub fn as_drawing(mut self, bar: ScaleBar) -> Self {
+        self.drawing = Some(bar);
+        self
     }
 
     /// Sets the caption, e.g. `"(a)"`.
@@ -784,6 +835,9 @@ fn draw_panel<DB: DrawingBackend>(
     panel: &Panel,
     pl: &PanelLayout,
 ) -> Result<(), PlotError> {
+    if panel.drawing.is_some() {
+        return draw_drawing(area, panel, pl);
+    }
     let x_area: u32 = if pl.show_x_label { 50 } else { 28 };
     let y_area: u32 = 78;
     let caption_h: u32 = if panel.title.is_some() { 26 } else { 0 };
@@ -822,6 +876,53 @@ fn draw_panel<DB: DrawingBackend>(
     }
     mesh.draw().map_err(draw_err)?;
 
+    draw_curves(&mut chart, panel, pl)?;
+    draw_notes(&mut chart, panel)?;
+
+    // A box around the plot, as in the paper's figures.
+    chart
+        .draw_series(std::iter::once(Rectangle::new(
+            [(pl.x.0, pl.y.0), (pl.x.1, pl.y.1)],
+            ShapeStyle::from(RGBColor(0, 0, 0)).stroke_width(1),
+        )))
+        .map_err(draw_err)?;
+
+    let (w, h) = area.dim_in_pixel();
+    let plot_px = (
+        f64::from(w.saturating_sub(y_area + margin_left + margin_right)),
+        f64::from(h.saturating_sub(x_area + caption_h + margin_top + 4)),
+    );
+    let (position, labelled) = legend_position(panel, pl, plot_px);
+    if labelled > 0 {
+        chart
+            .configure_series_labels()
+            .position(position)
+            .margin(8)
+            .legend_area_size(30)
+            .label_font((FONT_FAMILY, LEGEND_FONT))
+            .background_style(WHITE.mix(0.88))
+            .border_style(RGBColor(150, 150, 150))
+            .draw()
+            .map_err(draw_err)?;
+    }
+    Ok(())
+}
+
+type Chart<'a, DB> = plotters::chart::ChartContext<
+    'a,
+    DB,
+    plotters::coord::cartesian::Cartesian2d<
+        plotters::coord::types::RangedCoordf64,
+        plotters::coord::types::RangedCoordf64,
+    >,
+>;
+
+/// The curves of a panel, their pink highlights under them, and their (empty) legend entries.
+fn draw_curves<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    panel: &Panel,
+    pl: &PanelLayout,
+) -> Result<(), PlotError> {
     // Pink highlights first, under every curve of the panel.
     let pink = ShapeStyle::from(HIGHLIGHT_PINK).stroke_width(HIGHLIGHT_WIDTH);
     for s in &panel.series {
@@ -888,30 +989,102 @@ fn draw_panel<DB: DrawingBackend>(
         }
     }
 
-    // A box around the plot, as in the paper's figures.
-    chart
-        .draw_series(std::iter::once(Rectangle::new(
-            [(pl.x.0, pl.y.0), (pl.x.1, pl.y.1)],
-            ShapeStyle::from(RGBColor(0, 0, 0)).stroke_width(1),
-        )))
-        .map_err(draw_err)?;
+    Ok(())
+}
 
+/// The panel's notes, each centred on its point with its top there.
+fn draw_notes<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    panel: &Panel,
+) -> Result<(), PlotError> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    use plotters::style::IntoFont as _;
+    let style = (FONT_FAMILY, LEGEND_FONT)
+        .into_font()
+        .color(&RGBColor(40, 40, 40))
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    for n in &panel.notes {
+        if n.x.is_finite() && n.y.is_finite() {
+            chart
+                .draw_series(std::iter::once(plotters::element::Text::new(
+                    n.text.clone(),
+                    (n.x, n.y),
+                    style.clone(),
+                )))
+                .map_err(draw_err)?;
+        }
+    }
+    Ok(())
+}
+
+/// Widens one of the ranges so that a unit is as long across as up in an area of `px` pixels.
+pub fn equal_aspect(x: (f64, f64), y: (f64, f64), px: (u32, u32)) -> ((f64, f64), (f64, f64)) {
+    let (w, h) = (f64::from(px.0.max(1)), f64::from(px.1.max(1)));
+    let (sx, sy) = ((x.1 - x.0) / w, (y.1 - y.0) / h);
+    if sx > sy {
+        let grow = (sx * h - (y.1 - y.0)) / 2.0;
+        (x, (y.0 - grow, y.1 + grow))
+    } else {
+        let grow = (sy * w - (x.1 - x.0)) / 2.0;
+        ((x.0 - grow, x.1 + grow), y)
+    }
+}
+
+/// Margins of a drawing panel (pixels): top, right, bottom, left.
+const DRAWING_MARGIN: [u32; 4] = [4, 14, 4, 14];
+
+/// A panel drawn to scale (see [`ScaleBar`]): curves, notes and the scale bar, no axes.
+fn draw_drawing<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    pl: &PanelLayout,
+) -> Result<(), PlotError> {
+    let [top, right, bottom, left] = DRAWING_MARGIN;
     let (w, h) = area.dim_in_pixel();
-    let plot_px = (
-        f64::from(w.saturating_sub(y_area + margin_left + margin_right)),
-        f64::from(h.saturating_sub(x_area + caption_h + margin_top + 4)),
+    let px = (
+        w.saturating_sub(left + right).max(1),
+        h.saturating_sub(top + bottom).max(1),
     );
-    let (position, labelled) = legend_position(panel, pl, plot_px);
-    if labelled > 0 {
+    let (x, y) = equal_aspect(pl.x, pl.y, px);
+    let pl = PanelLayout {
+        x,
+        y,
+        show_x_label: false,
+    };
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(top)
+        .margin_right(right)
+        .margin_bottom(bottom)
+        .margin_left(left)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        .map_err(draw_err)?;
+    draw_curves(&mut chart, panel, &pl)?;
+    draw_notes(&mut chart, panel)?;
+    if let Some(bar) = &panel.drawing {
+        use plotters::style::text_anchor::{HPos, Pos, VPos};
+        use plotters::style::IntoFont as _;
+        let ink = ShapeStyle::from(RGBColor(0, 0, 0)).stroke_width(LINE_WIDTH);
+        let (x0, x1, yb) = (bar.x, bar.x + bar.length, bar.y);
+        // end ticks a few pixels high
+        let tick = 4.0 * (y.1 - y.0) / f64::from(px.1);
         chart
-            .configure_series_labels()
-            .position(position)
-            .margin(8)
-            .legend_area_size(30)
-            .label_font((FONT_FAMILY, LEGEND_FONT))
-            .background_style(WHITE.mix(0.88))
-            .border_style(RGBColor(150, 150, 150))
-            .draw()
+            .draw_series([
+                PathElement::new(vec![(x0, yb), (x1, yb)], ink),
+                PathElement::new(vec![(x0, yb - tick), (x0, yb + tick)], ink),
+                PathElement::new(vec![(x1, yb - tick), (x1, yb + tick)], ink),
+            ])
+            .map_err(draw_err)?;
+        let gap = 6.0 * (x.1 - x.0) / f64::from(px.0);
+        let style = (FONT_FAMILY, LEGEND_FONT)
+            .into_font()
+            .color(&RGBColor(0, 0, 0))
+            .pos(Pos::new(HPos::Left, VPos::Center));
+        chart
+            .draw_series(std::iter::once(plotters::element::Text::new(
+                bar.label.clone(),
+                (x1 + gap, yb),
+                style,
+            )))
             .map_err(draw_err)?;
     }
     Ok(())

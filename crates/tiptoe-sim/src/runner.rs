@@ -418,10 +418,10 @@ pub fn figures(run: &SetRun) -> Vec<(String, Figure)> {
     out
 }
 
-/// The film strips a scenario asks for: the robot (the true one, from the trajectory's q) at each time,
-/// frames side by side, the support point of each frame on the ground line.
+/// The film strips a scenario asks for ([`crate::filmstrip`]): the robot (the true one, from the
+/// trajectory's q, interpolated at each time; a time past the end of a run that fell shows its last
+/// sample).
 pub fn snapshot_figures(run: &SetRun) -> Vec<(String, Figure)> {
-    use tiptoe_core::kinematics::{point_world, position_kinematics};
     let mut out = Vec::new();
     for sp in &run.set.base.snapshots {
         let idx = match &sp.variant {
@@ -437,56 +437,30 @@ pub fn snapshot_figures(run: &SetRun) -> Vec<(String, Figure)> {
         if cols.len() != n || traj.is_empty() {
             continue;
         }
+        let t = traj.t();
+        let (t0, t1) = (t[0], t[t.len() - 1]);
         let mut ws = tiptoe_core::Workspace::new(model);
-        // frames one robot-height apart, so that the drawing keeps roughly equal scales
-        // the robot's size: the farthest body point from the support at q = 0
-        position_kinematics(model, &mut ws, &vec![0.0; n]);
-        let sp0 = ws.origin[1];
-        let reach = (1..=n)
-            .flat_map(|i| [ws.origin[i], point_world(&ws, i, model.tip[i])])
-            .map(|p| (p[0] - sp0[0]).hypot(p[1] - sp0[1]))
-            .fold(0.1, f64::max);
-        let spacing = 1.1 * reach;
-        let mut panel = Panel::new("x (m), one frame per time", "y (m)");
-        for (k, &t) in sp.times.iter().enumerate() {
-            // the sample nearest to t (the trajectory may have ended early: a fall)
-            let j = traj
-                .t()
-                .iter()
-                .position(|&x| x >= t)
-                .unwrap_or(traj.len() - 1);
-            let q: Vec<f64> = cols.iter().map(|c| c[j]).collect();
-            position_kinematics(model, &mut ws, &q);
-            let dx = k as f64 * spacing;
-            let (mut xs, mut ys) = (Vec::new(), Vec::new());
-            for i in 1..=n {
-                let o = ws.origin[i];
-                let tip = point_world(&ws, i, model.tip[i]);
-                xs.extend([o[0] + dx, tip[0] + dx, f64::NAN]);
-                ys.extend([o[1], tip[1], f64::NAN]);
-            }
-            let label = format!("t = {:.2} s", traj.t()[j]);
-            panel = panel.with_series(Series::new(label, xs, ys));
-        }
-        // room on the right for the legend (two more frames' width)
-        let width = spacing * (sp.times.len() + 2) as f64;
-        panel = panel.with_x_range(-0.5 * spacing, width - 0.5 * spacing);
-        // the plot area is about 780 × 190 px: keep metres roughly square
-        panel = panel.with_y_range(-0.1 * reach, -0.1 * reach + width * 0.24);
-        panel.series.push(
-            Series::new(
-                "ground",
-                vec![-0.5 * spacing, width - 0.5 * spacing],
-                vec![0.0, 0.0],
-            )
-            .with_style(LineStyle::Dotted),
-        );
+        let frames: Vec<(f64, crate::pose::Pose)> = sp
+            .times
+            .iter()
+            .map(|&tk| {
+                let tk = tk.clamp(t0, t1);
+                let q: Vec<f64> = cols
+                    .iter()
+                    .map(|c| crate::animate::interpolate(t, c, tk))
+                    .collect();
+                (tk, crate::pose::Pose::at(model, &mut ws, &q))
+            })
+            .collect();
         let title = if sp.title.is_empty() {
             format!("{}: the robot", run.set.base.name)
         } else {
             sp.title.clone()
         };
-        out.push((sp.name.clone(), Figure::new(title, vec![panel])));
+        out.push((
+            sp.name.clone(),
+            crate::filmstrip::film_strip(&title, &frames),
+        ));
     }
     out
 }
