@@ -6,7 +6,7 @@ use tiptoe_sim::checks::check_distinct_names;
 use tiptoe_sim::limits::Limits;
 use tiptoe_sim::output::{check_destination, OutputDir};
 use tiptoe_sim::overrides::Override;
-use tiptoe_sim::report::{outcome_text, reproduction_markdown, ResultRow};
+use tiptoe_sim::report::{metric_text, outcome_text, reproduction_markdown, ResultRow};
 use tiptoe_sim::runner::{run_set, write_results, SetRun};
 use tiptoe_sim::scenario::ScenarioSet;
 use tiptoe_sim::tradeoff::Tradeoff;
@@ -126,6 +126,19 @@ fn describe(run: &SetRun) -> String {
                 st.peak_time
             ));
         }
+    }
+    for m in &run.metrics {
+        let variant = if m.variant.is_empty() || run.variants.len() == 1 {
+            String::new()
+        } else {
+            format!(" [{}]", m.variant)
+        };
+        s.push_str(&format!(
+            "  metric {}{variant}: {} ({})\n",
+            m.name,
+            metric_text(m),
+            m.description
+        ));
     }
     for c in &run.claims {
         let row = ResultRow::from_claim("", c);

@@ -327,6 +327,10 @@ fn simulate<'py>(
         set.base
             .paper
             .retain(|c| c.variant.as_deref().is_none_or(|l| l == label));
+        // a metric for other variants only has nothing left to measure
+        set.base
+            .metric
+            .retain(|m| m.variants.is_empty() || m.variants.iter().any(|l| l == label));
     }
     let run = run_set(&set, false).map_err(err)?;
     let out = PyDict::new(py);

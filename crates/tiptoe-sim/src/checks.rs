@@ -1,6 +1,6 @@
 //! Checks of a scenario set that no single key can make, done before anything runs: names that become
 //! file names, names that would collide on disk, and references (plot series, snapshots) to signals,
-//! styles or variants that do not exist.
+//! styles or variants that do not exist, and the `[[metric]]` tables' references and numbers.
 //!
 //! A run writes `trajectory-<slug>.csv`, `robot-<slug>.toml`, `scenario-<slug>.resolved.toml` per
 //! variant, `<plot>.png`/`.svg` per plot and per film strip, and sits in the folder `<name>`: each
@@ -229,6 +229,77 @@ pub fn check_set(set: &ScenarioSet) -> Result<(), ScenarioError> {
                 format!("snapshots[{k}].times"),
                 format!("must be finite times (s), got {t}"),
             ));
+        }
+    }
+    check_user_metrics(set, &columns, &labels).map_err(|(key, reason)| err(key, reason))
+}
+
+/// The `[[metric]]` tables: unique non-empty names, known variants and columns, a window in order, a
+/// usable scale and a bound that is an interval. An error is (key, reason).
+fn check_user_metrics(
+    set: &ScenarioSet,
+    columns: &[String],
+    labels: &[&str],
+) -> Result<(), (String, String)> {
+    let mut names: HashMap<&str, usize> = HashMap::new();
+    for (k, m) in set.base.metric.iter().enumerate() {
+        let key = format!("metric[{k}] ({:?})", m.name);
+        if m.name.trim().is_empty() {
+            return Err((
+                format!("metric[{k}].name"),
+                "is empty; it names the value in metrics.json".into(),
+            ));
+        }
+        if let Some(j) = names.insert(m.name.as_str(), k) {
+            return Err((
+                format!("{key}.name"),
+                format!(
+                    "{:?} is also the name of metric[{j}]: give each its own",
+                    m.name
+                ),
+            ));
+        }
+        for v in &m.variants {
+            if !labels.contains(&v.as_str()) {
+                return Err((
+                    format!("{key}.variants"),
+                    format!("no variant is labelled {v:?}; the labels are {labels:?}"),
+                ));
+            }
+        }
+        for c in m.metric.columns() {
+            if !columns.is_empty() && !columns.iter().any(|x| x == c) {
+                return Err((
+                    format!("{key}.metric"),
+                    format!(
+                        "the trajectory has no signal {c:?}; it has {}",
+                        columns.join(", ")
+                    ),
+                ));
+            }
+        }
+        if let Some((from, to)) = m.metric.window() {
+            let to_ok = to.is_none_or(|to| to.is_finite() && to >= from);
+            if !from.is_finite() || !to_ok {
+                return Err((
+                    format!("{key}.metric"),
+                    format!(
+                        "the window must be finite times (s) in order, got from {from} to {}",
+                        to.map_or("the end of the run".to_string(), |t| t.to_string())
+                    ),
+                ));
+            }
+        }
+        if m.scale.is_some_and(|x| !x.is_finite() || x == 0.0) {
+            return Err((format!("{key}.scale"), "must be finite and non-zero".into()));
+        }
+        if let Some([lo, hi]) = m.bound {
+            if lo.is_nan() || hi.is_nan() || lo > hi {
+                return Err((
+                    format!("{key}.bound"),
+                    format!("[{lo}, {hi}] is not an interval (need low <= high)"),
+                ));
+            }
         }
     }
     Ok(())

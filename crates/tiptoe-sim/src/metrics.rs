@@ -228,6 +228,76 @@ pub enum Metric {
 }
 
 impl Metric {
+    /// The kinds, as a scenario file names them (`kind = "..."`), in the order of the enum.
+    pub const KINDS: &'static [&'static str] = &[
+        "delay",
+        "overshoot",
+        "wrong-way",
+        "reach",
+        "settle",
+        "rms",
+        "rms-ratio",
+        "peak-abs",
+        "max",
+        "min",
+        "mean",
+        "mean-error",
+        "value-when",
+        "value-at",
+        "fall-time",
+    ];
+
+    /// The trajectory columns it reads.
+    pub fn columns(&self) -> Vec<&str> {
+        match self {
+            Metric::Delay {
+                signal, reference, ..
+            }
+            | Metric::MeanError {
+                signal, reference, ..
+            } => vec![signal, reference],
+            Metric::RmsRatio { signal, over, .. } => vec![signal, over],
+            Metric::ValueWhen { signal, when, .. } => vec![signal, when],
+            Metric::PeakAbs {
+                signal, reference, ..
+            } => std::iter::once(signal.as_str())
+                .chain(reference.as_deref())
+                .collect(),
+            Metric::Overshoot { signal, .. }
+            | Metric::WrongWay { signal, .. }
+            | Metric::Reach { signal, .. }
+            | Metric::Settle { signal, .. }
+            | Metric::Rms { signal, .. }
+            | Metric::Max { signal, .. }
+            | Metric::Min { signal, .. }
+            | Metric::Mean { signal, .. }
+            | Metric::ValueAt { signal, .. } => vec![signal],
+            Metric::FallTime => vec![],
+        }
+    }
+
+    /// Its time window, s: `(from, to)`, `to` `None` for "the end of the run" (`value-at`: `(t, t)`;
+    /// `fall-time`: none).
+    pub fn window(&self) -> Option<(f64, Option<f64>)> {
+        match self {
+            Metric::Delay { from, to, .. }
+            | Metric::Overshoot { from, to, .. }
+            | Metric::WrongWay { from, to, .. }
+            | Metric::Rms { from, to, .. }
+            | Metric::RmsRatio { from, to, .. }
+            | Metric::PeakAbs { from, to, .. }
+            | Metric::Max { from, to, .. }
+            | Metric::Min { from, to, .. }
+            | Metric::Mean { from, to, .. }
+            | Metric::MeanError { from, to, .. } => Some((*from, Some(*to))),
+            Metric::Reach { from, to, .. }
+            | Metric::Settle { from, to, .. }
+            | Metric::ValueWhen { from, to, .. } => Some((*from, *to)),
+            Metric::ValueAt { t, .. } => Some((*t, Some(*t))),
+            Metric::FallTime => None,
+        }
+    }
+
     /// A short description for error messages and tables, e.g. `delay of y2 behind y2c`.
     pub fn describe(&self) -> String {
         match self {
@@ -771,6 +841,26 @@ fn golden_section(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_kinds_are_those_a_scenario_may_name() {
+        #[derive(Debug, Deserialize)]
+        struct One {
+            #[allow(dead_code)]
+            metric: Metric,
+        }
+        let e = toml::from_str::<One>("metric = { kind = \"no-such-kind\" }").unwrap_err();
+        let text = e.to_string();
+        let listed: Vec<&str> = text
+            .split("expected one of ")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{text}"))
+            .split(',')
+            .map(|k| k.trim().trim_matches('`'))
+            .map(|k| k.split('`').next().unwrap_or(k))
+            .collect();
+        assert_eq!(listed, Metric::KINDS, "{text}");
+    }
 
     /// A trajectory sampled every `dt` on [t0, t1] with the given columns as functions of t.
     fn synth(t0: f64, t1: f64, dt: f64, cols: &[(&str, &dyn Fn(f64) -> f64)]) -> Trajectory {

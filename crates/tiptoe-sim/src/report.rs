@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 use serde::{Deserialize, Serialize};
 
 use crate::provenance::Provenance;
-use crate::runner::{ClaimResult, SetRun};
+use crate::runner::{ClaimResult, MetricResult, SetRun};
 use crate::sim::Outcome;
 
 /// Why our number may differ from the paper's.
@@ -248,6 +248,73 @@ pub fn outcome_text(o: &Outcome) -> String {
     }
 }
 
+/// A `[[metric]]`'s value and the user's bound: `0.0312 rad`, `0.0312 rad (bound [0, 0.05] rad: pass)`,
+/// `not measured (...)`.
+pub fn metric_text(m: &MetricResult) -> String {
+    let value = match (m.value, &m.error) {
+        (Some(x), _) => format_value(x, &m.unit),
+        (None, Some(e)) => format!("not measured ({e})"),
+        (None, None) => "—".into(),
+    };
+    match (m.bound, m.check) {
+        (Some(b), Some(c)) => format!("{value} ({}: {})", bound_text(b, &m.unit), c.text()),
+        _ => value,
+    }
+}
+
+/// `bound [0, 0.05] rad`, `bound ≤ 0.05 rad`, `bound ≥ 2 s`: the user's numbers as `%g` writes them.
+fn bound_text([lo, hi]: [f64; 2], unit: &str) -> String {
+    let g = tiptoe_core::fmt::g;
+    let with_unit = |x: String| {
+        if unit.is_empty() {
+            x
+        } else if unit.starts_with('°') {
+            format!("{x}{unit}")
+        } else {
+            format!("{x} {unit}")
+        }
+    };
+    match (lo == f64::NEG_INFINITY, hi == f64::INFINITY) {
+        (true, true) => "no bound".to_string(),
+        (true, false) => format!("bound ≤ {}", with_unit(g(hi))),
+        (false, true) => format!("bound ≥ {}", with_unit(g(lo))),
+        (false, false) => format!("bound {}", with_unit(format!("[{}, {}]", g(lo), g(hi)))),
+    }
+}
+
+/// The scenarios' own metrics (`[[metric]]`) as a markdown table, `None` if no scenario has any.
+pub fn own_metrics_markdown(runs: &[SetRun]) -> Option<String> {
+    let mut out = String::from(
+        "Numbers of the scenarios' own (`[[metric]]`), not the paper's: each against the bound its \
+         scenario gives, if any.\n\n\
+         | Scenario | Metric | Variant | Value | Bound | Check | Measures |\n|---|---|---|---|---|---|---|\n",
+    );
+    let mut any = false;
+    for run in runs {
+        for m in &run.metrics {
+            any = true;
+            let value = match (m.value, &m.error) {
+                (Some(x), _) => format_value(x, &m.unit),
+                (None, Some(e)) => format!("not measured ({e})"),
+                (None, None) => "—".into(),
+            };
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                cell(&run.set.base.name),
+                cell(&m.name),
+                cell(&m.variant),
+                cell(&value),
+                m.bound
+                    .map_or("—".into(), |b| cell(&bound_text(b, &m.unit))),
+                m.check.map_or("—", |c| c.text()),
+                cell(&m.description),
+            );
+        }
+    }
+    any.then_some(out)
+}
+
 /// A markdown document: `# title`, the intro, a table
 /// `| Figure | Quantity | Variant | Paper | Ours | Agreement | Note |` with the rows grouped by figure
 /// (figures in order of first appearance, the figure named on the first row of its group), then each
@@ -373,6 +440,9 @@ pub fn reproduction_markdown(runs: &[SetRun], provenance: &Provenance) -> String
                  |---|---|---|---|---|\n{inferred}"
             ),
         ));
+    }
+    if let Some(own) = own_metrics_markdown(runs) {
+        sections.push(("The scenarios' own metrics".to_string(), own));
     }
     sections.push(("Runs".to_string(), runs_md));
     sections.push(("Figures".to_string(), figures));

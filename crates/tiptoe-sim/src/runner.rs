@@ -4,7 +4,7 @@
 
 use crate::output::{CsvWriter, OutputDir};
 use crate::plot::{render, Figure, LineStyle, Panel, Series};
-use crate::scenario::{PanelSpec, PaperClaim, PlotSpec, ScenarioSet, SeriesSpec};
+use crate::scenario::{PanelSpec, PaperClaim, PlotSpec, ScenarioSet, SeriesSpec, UserMetric};
 use crate::sim::{run, RunResult};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -53,6 +53,49 @@ pub struct ClaimResult {
     pub spread: Option<crate::report::Spread>,
 }
 
+/// A `[[metric]]` of the scenario measured on one variant's run: a number of the user's own, beside
+/// the bound the user gave, if any (no paper is quoted).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MetricResult {
+    /// The metric's name.
+    pub name: String,
+    /// What it measures, in words.
+    pub description: String,
+    /// The variant measured ("" when the scenario has none).
+    pub variant: String,
+    /// The value, in `unit` (None if it could not be measured).
+    pub value: Option<f64>,
+    /// Why it could not be measured.
+    pub error: Option<String>,
+    /// Unit of the value.
+    pub unit: String,
+    /// The user's bound, `[low, high]` in `unit`, if given.
+    pub bound: Option<[f64; 2]>,
+    /// `pass` (the value is within the bound), `fail` (it is not, or it could not be measured), or
+    /// None without a bound.
+    pub check: Option<BoundCheck>,
+}
+
+/// A value against the user's bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BoundCheck {
+    /// Within the bound (ends included).
+    Pass,
+    /// Outside it, or not measured.
+    Fail,
+}
+
+impl BoundCheck {
+    /// `pass` or `fail`.
+    pub fn text(self) -> &'static str {
+        match self {
+            BoundCheck::Pass => "pass",
+            BoundCheck::Fail => "fail",
+        }
+    }
+}
+
 /// Everything about one scenario file's runs.
 #[derive(Debug, Clone)]
 pub struct SetRun {
@@ -62,6 +105,8 @@ pub struct SetRun {
     pub variants: Vec<VariantRun>,
     /// The paper's claims, measured.
     pub claims: Vec<ClaimResult>,
+    /// The scenario's own metrics (`[[metric]]`), one per metric and variant measured.
+    pub metrics: Vec<MetricResult>,
     /// What produced these results.
     pub provenance: crate::provenance::Provenance,
 }
@@ -129,6 +174,12 @@ pub fn run_set(set: &ScenarioSet, show_progress: bool) -> Result<SetRun, RunErro
         .iter()
         .map(|c| measure(c, &variants))
         .collect();
+    let metrics = set
+        .base
+        .metric
+        .iter()
+        .flat_map(|m| measure_own(m, &variants))
+        .collect();
     let here = set.file.parent().unwrap_or(Path::new("."));
     let dir = if here.as_os_str().is_empty() {
         Path::new(".")
@@ -139,6 +190,7 @@ pub fn run_set(set: &ScenarioSet, show_progress: bool) -> Result<SetRun, RunErro
         set: set.clone(),
         variants,
         claims,
+        metrics,
         provenance: crate::provenance::Provenance::collect(dir),
     })
 }
@@ -162,17 +214,49 @@ fn progress_bar(set: &ScenarioSet, show: bool) -> Option<indicatif::ProgressBar>
     Some(bar)
 }
 
+/// `scale` times the metric on one variant's run, or why it could not be measured.
+fn evaluate_on(metric: &crate::metrics::Metric, scale: f64, v: &VariantRun) -> Result<f64, String> {
+    let info = crate::metrics::RunInfo {
+        fell_at: v.result.outcome.end_time(),
+        outcome: crate::report::outcome_text(&v.result.outcome),
+    };
+    crate::metrics::evaluate(metric, &v.result.trajectory, &info)
+        .map(|x| scale * x)
+        .map_err(|e| e.to_string())
+}
+
+/// A `[[metric]]` on each variant it names (default all), each against the user's bound.
+fn measure_own(m: &UserMetric, variants: &[VariantRun]) -> Vec<MetricResult> {
+    let scale = m.scale.unwrap_or(1.0);
+    variants
+        .iter()
+        .filter(|v| m.variants.is_empty() || m.variants.contains(&v.label))
+        .map(|v| {
+            let (value, error) = match evaluate_on(&m.metric, scale, v) {
+                Ok(x) => (Some(x), None),
+                Err(e) => (None, Some(e)),
+            };
+            let check = m.bound.map(|[lo, hi]| match value {
+                Some(x) if (lo..=hi).contains(&x) => BoundCheck::Pass,
+                _ => BoundCheck::Fail,
+            });
+            MetricResult {
+                name: m.name.clone(),
+                description: m.description(),
+                variant: v.label.clone(),
+                value,
+                error,
+                unit: m.unit.clone(),
+                bound: m.bound,
+                check,
+            }
+        })
+        .collect()
+}
+
 fn measure(c: &PaperClaim, variants: &[VariantRun]) -> ClaimResult {
     let scale = c.scale.unwrap_or(1.0);
-    let one = |v: &VariantRun| -> Result<f64, String> {
-        let info = crate::metrics::RunInfo {
-            fell_at: v.result.outcome.end_time(),
-            outcome: crate::report::outcome_text(&v.result.outcome),
-        };
-        crate::metrics::evaluate(&c.metric, &v.result.trajectory, &info)
-            .map(|x| scale * x)
-            .map_err(|e| e.to_string())
-    };
+    let one = |v: &VariantRun| evaluate_on(&c.metric, scale, v);
     let find = |l: &String| variants.iter().find(|v| &v.label == l);
     let (ours, error, spread, label) = if c.variants.is_empty() {
         let v = match &c.variant {
@@ -566,6 +650,7 @@ pub fn metrics_json(run: &SetRun) -> serde_json::Value {
         "scenario": run.set.base.name,
         "variants": variants,
         "paper": run.claims,
+        "metrics": run.metrics,
     })
 }
 

@@ -79,6 +79,10 @@ pub struct ScenarioFile {
     /// The paper's numbers to compare with.
     #[serde(default)]
     pub paper: Vec<PaperClaim>,
+    /// Numbers of one's own to measure on the run (`[[metric]]`), each with an optional bound of one's
+    /// own; not claims of the paper.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub metric: Vec<UserMetric>,
     /// The paper's unknown command sizes as we inferred them from one of its stated numbers.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub inferred: Vec<Inferred>,
@@ -623,6 +627,97 @@ pub struct PaperClaim {
     pub note: String,
 }
 
+/// A number of one's own to measure on the run (`[[metric]]`): any kind of [`crate::metrics::Metric`]
+/// that the paper's claims use, with an optional bound of one's own, reported as within it or not. It
+/// quotes no paper: it has no paper value and no agreement verdict.
+///
+/// ```toml
+/// [[metric]]
+/// name = "overshoot_after_step"     # the key in metrics.json
+/// description = "overshoot of q2 past the 1 rad step"
+/// metric = { kind = "overshoot", signal = "q2", from = 1.0, to = 2.5, target = 1.0 }
+/// unit = "rad"
+/// bound = [0.0, 0.05]               # optional: within it passes, outside fails
+/// ```
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UserMetric {
+    /// Its name, unique in the scenario (the key of its value in metrics.json).
+    pub name: String,
+    /// What it measures, in words (default: the metric's own description, e.g. `max of q2`).
+    #[serde(default)]
+    pub description: Option<String>,
+    /// How to measure.
+    pub metric: crate::metrics::Metric,
+    /// The variants (labels) to measure it on, each separately; default every variant.
+    #[serde(default)]
+    pub variants: Vec<String>,
+    /// Factor from the metric's SI value to the unit shown (1000 for a time in ms); default 1.
+    #[serde(default)]
+    pub scale: Option<f64>,
+    /// Unit of the value (after `scale`).
+    #[serde(default)]
+    pub unit: String,
+    /// The values (in `unit`, after `scale`) that pass, `[low, high]`; either end may be ±inf (TOML
+    /// `inf`). Without it the value is reported alone.
+    #[serde(default)]
+    pub bound: Option<[f64; 2]>,
+}
+
+impl UserMetric {
+    /// Its description: the one given, else the metric's own.
+    pub fn description(&self) -> String {
+        self.description
+            .clone()
+            .unwrap_or_else(|| self.metric.describe())
+    }
+}
+
+/// Each `[[metric]]` table of a parsed file, deserialised on its own, so that an error names the
+/// table by index and name (`metric[1] ("peak"): metric.kind: unknown kind "pek"; the kinds are ...`).
+fn check_user_metric_tables(file: &Path, raw: &toml::Value) -> Result<(), ScenarioError> {
+    let Some(list) = raw.get("metric") else {
+        return Ok(());
+    };
+    let err = |key: String, reason: String| ScenarioError {
+        file: file.display().to_string(),
+        key: format!("{key}: "),
+        reason,
+    };
+    let Some(list) = list.as_array() else {
+        return Err(err(
+            "metric".into(),
+            "must be an array of tables, `[[metric]]`".into(),
+        ));
+    };
+    for (k, table) in list.iter().enumerate() {
+        let name = table.get("name").and_then(|n| n.as_str());
+        let key = match name {
+            Some(n) => format!("metric[{k}] ({n:?})"),
+            None => format!("metric[{k}]"),
+        };
+        if let Some(kind) = table.get("metric").and_then(|m| m.get("kind")) {
+            let known = kind
+                .as_str()
+                .is_some_and(|k| crate::metrics::Metric::KINDS.contains(&k));
+            if !known {
+                return Err(err(
+                    format!("{key}.metric.kind"),
+                    format!(
+                        "unknown kind {kind}; the kinds are {}",
+                        crate::metrics::Metric::KINDS.join(", ")
+                    ),
+                ));
+            }
+        }
+        table
+            .clone()
+            .try_into::<UserMetric>()
+            .map_err(|e| err(key, e.to_string().trim_end().replace('\n', " ")))?;
+    }
+    Ok(())
+}
+
 /// A figure to draw.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -762,6 +857,10 @@ impl ScenarioSource {
             key: String::new(),
             reason,
         };
+        // the [[metric]] tables one by one first, so that an error names the table
+        if let Ok(raw) = toml::from_str::<toml::Value>(text) {
+            check_user_metric_tables(path, &raw)?;
+        }
         // deserialise from the text first: serde's errors then carry the line and column
         let base: ScenarioFile =
             toml::from_str(text).map_err(|e| err(e.to_string().trim_end().to_string()))?;
@@ -864,6 +963,7 @@ impl ScenarioSource {
             };
         let mut spec = self.merged(v, overrides)?;
         spec.paper.clear();
+        spec.metric.clear();
         spec.inferred.clear();
         spec.plot.clear();
         spec.snapshots.clear();
