@@ -26,6 +26,22 @@ pub fn forward_dynamics<'w>(
     crate::sizes::joint_slice("forward_dynamics", "qd", model, qd.len())?;
     crate::sizes::joint_slice("forward_dynamics", "tau", model, tau.len())?;
     h_and_c(model, ws, q, qd);
+    forward_dynamics_from_h_and_c(model, ws, tau)
+}
+
+/// q̈1..q̈n for joint forces `tau` (τ1..τn) from the H and C already in `ws` (by [`h_and_c`] at the
+/// state in question), into `ws.qdd`: the second half of [`forward_dynamics`], for a caller that has
+/// H and C of this state already (a simulator that computed them once for the plant and a controller
+/// with the robot's model). Reads only `ws.H` and `ws.C`; writes `ws.chol` and `ws.qdd`.
+///
+/// Errors: `tau` without n entries or a workspace of another model; H not positive definite.
+pub fn forward_dynamics_from_h_and_c<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    tau: &[f64],
+) -> Result<&'w [f64]> {
+    crate::sizes::workspace("forward_dynamics", model, ws)?;
+    crate::sizes::joint_slice("forward_dynamics", "tau", model, tau.len())?;
     let n = model.dof();
     for (i, (qdd, tau)) in ws.qdd.iter_mut().zip(&tau[..n]).enumerate() {
         *qdd = tau - ws.C[i + 1];

@@ -55,12 +55,16 @@ fn homogeneous(K: f64, t: f64, t_ref: f64, Tc: f64) -> Derivs {
 /// I_j(u) = (1/Tc) ∫_0^u s^j e^{-s/Tc} ds = Tc^j j! γ(j+1, u/Tc) (γ the regularised lower incomplete gamma
 /// function), by its power series where u/Tc < j + 1 (no cancellation when the interval is short) and by
 /// the complement 1 - e^{-x} Σ_{i≤j} x^i/i! otherwise (then γ ≥ ~1/2, so at most a digit is lost).
-/// u = ∞ gives Tc^j j!.
-fn kernel_moment(j: usize, u: f64, Tc: f64) -> f64 {
+/// u = ∞ gives Tc^j j!. `decay` is e^{-u/Tc}, computed once by the caller for every j. For j = 0,
+/// I_0 = 1 - e^{-x} = -expm1(-x), exact to rounding at any x.
+fn kernel_moment(j: usize, u: f64, Tc: f64, decay: f64) -> f64 {
     let x = u / Tc;
     let jf = j as f64;
     if x.is_infinite() {
         return (1..=j).fold(1.0, |acc, i| acc * Tc * i as f64);
+    }
+    if j == 0 {
+        return -(-x).exp_m1();
     }
     if x < jf + 1.0 {
         // e^{-x} u^{j+1}/(Tc (j+1)) Σ_i x^i / ((j+2)(j+3)...(j+1+i)); terms shrink at least geometrically
@@ -76,7 +80,7 @@ fn kernel_moment(j: usize, u: f64, Tc: f64) -> f64 {
             }
             l += 1.0;
         }
-        (-x).exp() * u.powi(j as i32 + 1) / (Tc * (jf + 1.0)) * sum
+        decay * u.powi(j as i32 + 1) / (Tc * (jf + 1.0)) * sum
     } else {
         let mut term = 1.0;
         let mut partial = 1.0;
@@ -84,7 +88,7 @@ fn kernel_moment(j: usize, u: f64, Tc: f64) -> f64 {
             term *= x / i as f64;
             partial += term;
         }
-        let gamma = 1.0 - (-x).exp() * partial;
+        let gamma = 1.0 - decay * partial;
         (1..=j).fold(gamma, |acc, i| acc * Tc * i as f64)
     }
 }
@@ -126,6 +130,8 @@ impl FilterPiece {
         let u = self.t_next - self.t - tau; // time left on the piece (∞ on the last)
         let c = &self.piece.coefficients;
         let n = c.len();
+        // e^{-u/Tc}: 0 on the last piece
+        let decay = (-u / Tc).exp();
         // Polynomial part: Σ_j a_j I_j(u), a_j = p^(j)(τ)/j! = Σ_{m} C(m+j, j) c_{m+j} τ^m by Horner.
         let mut poly = 0.0;
         for j in 0..n {
@@ -139,13 +145,12 @@ impl FilterPiece {
                 }
             }
             if a != 0.0 {
-                poly += a * kernel_moment(j, u, Tc);
+                poly += a * kernel_moment(j, u, Tc, decay);
             }
         }
         if u.is_infinite() {
             return poly + self.sine_particular(tau);
         }
-        let decay = (-u / Tc).exp();
         poly + self.sine_particular(tau) - decay * self.sine_particular(tau + u)
             + decay * self.q_next
     }

@@ -80,7 +80,7 @@ pub use controllers::featherstone::{
 pub use controllers::{ControlFailure, ControlLaw, Sensed};
 pub use crba::crba;
 pub use error::{Error, Result, Unbalanceable};
-pub use fd::forward_dynamics;
+pub use fd::{forward_dynamics, forward_dynamics_from_h_and_c};
 pub use kinematics::{position_kinematics, summary, velocity_kinematics, Summary};
 pub use model::{BodySpec, Joint, Model};
 pub use plan::{FilterKind, FilterSettings, Plan, PlanSpec, Redefinition};

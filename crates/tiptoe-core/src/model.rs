@@ -350,6 +350,22 @@ impl Model {
         self.parent.len() - 1
     }
 
+    /// Whether `other` has the same dynamics: the same tree, joints, joint frames, gravity and mass
+    /// properties, compared exactly (names, tips and the source may differ). Two such models give
+    /// bit-identical H and C at every state, so one computation can serve both (a simulator whose
+    /// controller's model is the robot's: [`crate::ControlLaw::output_on`]).
+    pub fn same_dynamics(&self, other: &Model) -> bool {
+        self.gravity == other.gravity
+            && self.parent == other.parent
+            && self.joint == other.joint
+            && self.at == other.at
+            && self.angle == other.angle
+            && self.angle_cs == other.angle_cs
+            && self.mass == other.mass
+            && self.com == other.com
+            && self.inertia == other.inertia
+    }
+
     /// Whether the tree is an unbranched chain (parent of i is i - 1), which the CRBA exploits.
     #[inline]
     pub fn is_chain(&self) -> bool {

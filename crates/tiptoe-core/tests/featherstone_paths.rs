@@ -1,7 +1,8 @@
 //! The paper's controller computes the same output on its two torque paths (`controllers/featherstone.rs`,
 //! *Two paths, one law*): on random trees with random balance motions (y2 redefined once) and random
 //! states, the O(n) path and the whole-H path give the same signals and the same planned accelerations
-//! bit for bit, and the same torques to 1e-12 of the size of their terms.
+//! bit for bit, and the same torques to 1e-12 of the size of their terms; and each gives its own output
+//! bit for bit when it computes on dynamics its caller gives it (`ControlLaw::output_on`).
 #![allow(non_snake_case)]
 
 use proptest::prelude::*;
@@ -93,6 +94,25 @@ fn output(law: &mut Featherstone, s: &Sensed) -> Output {
     Ok((tau, signals, law.planned_qdd().to_vec()))
 }
 
+/// The same output computed on dynamics given by the caller (`ControlLaw::output_on`, what a simulator
+/// whose robot is the law's model does): `h_and_c` at the sensed state into a workspace of the caller's,
+/// which the law must leave with its H and C as they were.
+fn output_on(law: &mut Featherstone, model: &Model, s: &Sensed) -> Output {
+    let n = law.dof();
+    let mut ws = Workspace::new(model);
+    h_and_c(model, &mut ws, s.q, s.qd);
+    let (H, C) = (ws.H.clone(), ws.C.clone());
+    let mut tau = vec![0.0; n - 1];
+    let mut signals = vec![0.0; law.signal_names().len()];
+    let r = law.output_on(s, &mut ws, &mut tau, &mut signals);
+    assert!(
+        ws.H == H && ws.C == C,
+        "output_on changed the caller's H or C"
+    );
+    r.map_err(|e| e.to_string())?;
+    Ok((tau, signals, law.planned_qdd().to_vec()))
+}
+
 /// Runs both paths through 50 periods of 1 ms (the redefinition of y2 at 25 ms crossed as its event)
 /// at random states near upright (q in ±0.4 rad, q̇ in ±2 rad/s), comparing every output. Returns how
 /// many outputs succeeded (both paths fail alike where the balance model does not exist).
@@ -123,6 +143,19 @@ fn check_paths_agree(model: &Model, seed: u64) -> usize {
         let qd: Vec<f64> = (0..n).map(|_| r.random_range(-2.0..2.0)).collect();
         let s = Sensed { t, q: &q, qd: &qd };
         let (a, b) = (output(&mut full, &s), output(&mut rec, &s));
+        // on the caller's dynamics, each path gives its own output bit for bit
+        assert_eq!(
+            output_on(&mut full, model, &s),
+            a,
+            "{} seed {seed} t {t}: whole H, output_on",
+            model.name
+        );
+        assert_eq!(
+            output_on(&mut rec, model, &s),
+            b,
+            "{} seed {seed} t {t}: O(n), output_on",
+            model.name
+        );
         match (&a, &b) {
             (Ok((tau_f, sig_f, qdd_f)), Ok((tau_r, sig_r, qdd_r))) => {
                 assert_eq!(sig_f, sig_r, "{} seed {seed} t {t}: signals", model.name);

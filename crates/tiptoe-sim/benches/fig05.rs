@@ -29,6 +29,12 @@ fn bench(c: &mut Criterion) {
     c.bench_function("sim/fig05_tracking", |b| {
         b.iter(|| black_box(run(black_box(scenario), |_| {}).map(|r| r.stats.evaluations)))
     });
+    // the same run logging two rows instead of 7,001: the cost of the integration alone
+    let mut sparse = scenario.clone();
+    sparse.spec.time.output_dt = sparse.spec.time.end - sparse.spec.time.start;
+    c.bench_function("sim/fig05_tracking_unlogged", |b| {
+        b.iter(|| black_box(run(black_box(&sparse), |_| {}).map(|r| r.stats.evaluations)))
+    });
     // the same run with Dormand-Prince 8(5,3) at rel_tol = abs_tol = 1e-6, which reaches an error in q
     // of 1.2e-6 rad against the 1e-12 run where dopri5 reaches 3.3e-6 (`bench_report work-precision`)
     let mut dop853 = scenario.clone();

@@ -5,8 +5,10 @@
 //! with kinematic loops, or one in 3D, would be another [`Plant`] behind the same trait.
 #![allow(non_snake_case)]
 
-use tiptoe_core::kinematics::{point_world, position_kinematics, velocity_kinematics};
-use tiptoe_core::{forward_dynamics, h_and_c, summary, Balance, BalanceMotion, Model, Workspace};
+use tiptoe_core::kinematics::{point_world, position_kinematics};
+use tiptoe_core::{
+    forward_dynamics_from_h_and_c, h_and_c, summary, Balance, BalanceMotion, Model, Workspace,
+};
 
 /// A simulated robot of n joints q1..qn (joint 1 passive), driven by the actuated torques τ2..τn.
 pub trait Plant {
@@ -31,6 +33,21 @@ pub trait Plant {
 
     /// The logged quantities of the true robot at (q, q̇) (`out.len() == signal_names().len()`).
     fn signals(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]);
+
+    /// The tree model of the robot, if it is one: a control law with the same dynamics
+    /// ([`Model::same_dynamics`]) that reads the state exactly can compute on the plant's dynamics
+    /// ([`Plant::shared_dynamics`]). `None` (the default) for a plant that is no such tree.
+    fn tree_model(&self) -> Option<&Model> {
+        None
+    }
+
+    /// A workspace of [`Plant::tree_model`] holding the robot's dynamics at (q, q̇) (`h_and_c`), for a
+    /// law to compute on ([`tiptoe_core::ControlLaw::output_on`], which writes only `qdd`, `a` and
+    /// `f`); the plant's next call at the same state reuses them. `None` by default.
+    fn shared_dynamics(&mut self, q: &[f64], qd: &[f64]) -> Option<&mut Workspace> {
+        let _ = (q, qd);
+        None
+    }
 }
 
 /// When a [`TreePlant`] counts as fallen.
@@ -52,6 +69,12 @@ pub struct TreePlant {
     ws: Workspace,
     watch: FallWatch,
     tau_full: Vec<f64>,
+    /// The state (q, q̇) whose dynamics (kinematics, H, C, the composite inertias) `ws` holds, if
+    /// `memo_valid`: a call at the same state, bit for bit, reuses them. The integrator's last stage
+    /// of a step is at the step's end, where the fall check follows; a sampled servo's tick restarts
+    /// the integrator at that state; a law with the robot's model computes on them.
+    memo: Vec<f64>,
+    memo_valid: bool,
     /// One balance motion per actuated joint (y2 = q_j) and the balance model of each.
     single_joint: Vec<(BalanceMotion, Balance)>,
     names: Vec<String>,
@@ -74,6 +97,8 @@ impl TreePlant {
         Ok(TreePlant {
             ws: Workspace::new(&model),
             tau_full: vec![0.0; n],
+            memo: vec![0.0; 2 * n],
+            memo_valid: false,
             single_joint,
             names,
             watch,
@@ -84,6 +109,33 @@ impl TreePlant {
     /// The robot's model.
     pub fn model(&self) -> &Model {
         &self.model
+    }
+
+    /// Whether `ws` holds the dynamics at exactly (q, q̇).
+    fn holds(&self, q: &[f64], qd: &[f64]) -> bool {
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        let n = q.len();
+        self.memo_valid && same(&self.memo[..n], q) && same(&self.memo[n..], qd)
+    }
+
+    /// H, C and everything `h_and_c` leaves in `ws`, at (q, q̇): computed unless `ws` holds them.
+    fn dynamics_at(&mut self, q: &[f64], qd: &[f64]) {
+        if !self.holds(q, qd) {
+            h_and_c(&self.model, &mut self.ws, q, qd);
+            let n = q.len();
+            self.memo[..n].copy_from_slice(q);
+            self.memo[n..].copy_from_slice(qd);
+            self.memo_valid = true;
+        }
+    }
+
+    /// The body poses and inertias at q, in `ws`: those of the dynamics it holds if at this state.
+    fn kinematics_at(&mut self, q: &[f64], qd: &[f64]) {
+        if !self.holds(q, qd) {
+            position_kinematics(&self.model, &mut self.ws, q);
+            // the poses no longer belong to the state of the dynamics held
+            self.memo_valid = false;
+        }
     }
 }
 
@@ -102,7 +154,8 @@ impl Plant for TreePlant {
         // joint 1 is passive
         self.tau_full[0] = 0.0;
         self.tau_full[1..].copy_from_slice(tau);
-        let a = forward_dynamics(&self.model, &mut self.ws, q, qd, &self.tau_full)
+        self.dynamics_at(q, qd);
+        let a = forward_dynamics_from_h_and_c(&self.model, &mut self.ws, &self.tau_full)
             .map_err(|e| e.to_string())?;
         qdd.copy_from_slice(a);
         Ok(())
@@ -113,8 +166,9 @@ impl Plant for TreePlant {
         if q.iter().chain(qd).any(|v| !v.is_finite()) {
             return Some("the state is not finite".into());
         }
-        position_kinematics(&self.model, &mut self.ws, q);
-        velocity_kinematics(&self.model, &mut self.ws, qd);
+        // the CoM and the tips need only the poses (summary's momenta, which need the velocities,
+        // are not read)
+        self.kinematics_at(q, qd);
         let s = summary(&self.model, &self.ws);
         let lean = s.com[0].atan2(s.com[1]);
         if lean.abs() > self.watch.max_lean {
@@ -140,7 +194,7 @@ impl Plant for TreePlant {
     }
 
     fn signals(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        h_and_c(&self.model, &mut self.ws, q, qd);
+        self.dynamics_at(q, qd);
         // c_x, c_y and Gv are filled even where the balance model does not exist (D = 0, c_y ≤ 0)
         for (k, (m, b)) in self.single_joint.iter_mut().enumerate() {
             let _ = b.update(&self.model, &self.ws, m, qd);
@@ -149,5 +203,14 @@ impl Plant for TreePlant {
         let b = &self.single_joint[0].1;
         out[0] = b.cx.atan2(b.cy);
         out[1] = b.cx;
+    }
+
+    fn tree_model(&self) -> Option<&Model> {
+        Some(&self.model)
+    }
+
+    fn shared_dynamics(&mut self, q: &[f64], qd: &[f64]) -> Option<&mut Workspace> {
+        self.dynamics_at(q, qd);
+        Some(&mut self.ws)
     }
 }

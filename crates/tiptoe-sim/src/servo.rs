@@ -39,7 +39,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
 use tiptoe_core::clock::SampleClock;
-use tiptoe_core::{ControlFailure, ControlLaw, Sensed};
+use tiptoe_core::{ControlFailure, ControlLaw, Sensed, Workspace};
 
 /// How the law is evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -256,17 +256,47 @@ impl<'l, L: ControlLaw + ?Sized> Servo<'l, L> {
     /// the actuators: counted.
     pub fn output(&mut self, t: f64, x: &[f64]) -> Result<(), ControlFailure> {
         self.outputs += 1;
-        self.evaluate(t, x)
+        self.evaluate(t, x, None)
     }
 
-    fn evaluate(&mut self, t: f64, x: &[f64]) -> Result<(), ControlFailure> {
+    /// Whether the law reads the true state exactly at every integrator stage: a continuous servo
+    /// without a q1 bias (its noise is drawn only at a sampled servo's ticks). Then the law's dynamics
+    /// at the sensed state are the plant's at the true one, for a law with the robot's model
+    /// ([`Servo::output_on`]).
+    pub fn senses_exactly(&self) -> bool {
+        self.timing == Timing::Continuous && self.q1_bias == 0.0
+    }
+
+    /// [`Servo::output`] for a law whose dynamics at x are already in `ws` (the plant's, computed once
+    /// for both: [`ControlLaw::output_on`]). Only where [`Servo::senses_exactly`].
+    pub fn output_on(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        ws: &mut Workspace,
+    ) -> Result<(), ControlFailure> {
+        self.outputs += 1;
+        self.evaluate(t, x, Some(ws))
+    }
+
+    fn evaluate(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        ws: Option<&mut Workspace>,
+    ) -> Result<(), ControlFailure> {
         self.sense(x);
         let s = Sensed {
             t,
             q: &self.sensed_q,
             qd: &self.sensed_qd,
         };
-        self.law.output(&s, &mut self.tau_new, &mut self.signals)?;
+        match ws {
+            Some(ws) => self
+                .law
+                .output_on(&s, ws, &mut self.tau_new, &mut self.signals)?,
+            None => self.law.output(&s, &mut self.tau_new, &mut self.signals)?,
+        }
         if self.timing == Timing::Continuous {
             self.tau_cmd.copy_from_slice(&self.tau_new);
         }
@@ -370,11 +400,11 @@ impl<'l, L: ControlLaw + ?Sized> Servo<'l, L> {
     }
 
     /// What is logged at a row at time t with true state x: a continuous servo evaluates the law there
-    /// (not counted as an output; a failure leaves the last values), a sampled one shows what it holds;
-    /// then the actuators act on x's velocities.
-    pub fn log_row(&mut self, t: f64, x: &[f64]) -> ServoLog<'_> {
+    /// (not counted as an output; a failure leaves the last values; on `ws` as [`Servo::output_on`]),
+    /// a sampled one shows what it holds; then the actuators act on x's velocities.
+    pub fn log_row(&mut self, t: f64, x: &[f64], ws: Option<&mut Workspace>) -> ServoLog<'_> {
         if self.timing == Timing::Continuous {
-            let _ = self.evaluate(t, x);
+            let _ = self.evaluate(t, x, ws);
         }
         let n = self.n;
         self.actuate(&x[n..]);

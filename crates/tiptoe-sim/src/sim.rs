@@ -132,6 +132,38 @@ struct ClosedLoop<'s, 'l, P: Plant, L: ControlLaw + ?Sized> {
     fell: Option<(f64, String)>,
     qdd: Vec<f64>,
     diverged: Option<(f64, String)>,
+    /// Whether the law computes on the plant's dynamics ([`shares_dynamics`]).
+    share: bool,
+}
+
+/// Whether the law can compute on the plant's dynamics at each stage instead of its own: it reads the
+/// state exactly and its model has the robot's dynamics. Then one `h_and_c` per stage serves both, and
+/// the torques are bit for bit those of the law computing its own (see
+/// [`tiptoe_core::ControlLaw::output_on`]).
+fn shares_dynamics<P: Plant, L: ControlLaw + ?Sized>(plant: &P, servo: &Servo<'_, L>) -> bool {
+    servo.senses_exactly()
+        && match (plant.tree_model(), servo.law().dynamics_model()) {
+            (Some(robot), Some(law)) => robot.same_dynamics(law),
+            _ => false,
+        }
+}
+
+/// The law's output at (t, x) for the actuators, on the plant's dynamics where it shares them.
+fn law_output<P: Plant, L: ControlLaw + ?Sized>(
+    plant: &mut P,
+    servo: &mut Servo<'_, L>,
+    share: bool,
+    t: f64,
+    x: &[f64],
+) -> Result<(), ControlFailure> {
+    let n = plant.dof();
+    match share
+        .then(|| plant.shared_dynamics(&x[..n], &x[n..]))
+        .flatten()
+    {
+        Some(ws) => servo.output_on(t, x, ws),
+        None => servo.output(t, x),
+    }
 }
 
 impl<P: Plant, L: ControlLaw + ?Sized> OdeSystem for ClosedLoop<'_, '_, P, L> {
@@ -142,7 +174,7 @@ impl<P: Plant, L: ControlLaw + ?Sized> OdeSystem for ClosedLoop<'_, '_, P, L> {
     fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Control {
         let n = self.n;
         if self.servo.is_continuous() {
-            if let Err(e) = self.servo.output(t, x) {
+            if let Err(e) = law_output(self.plant, self.servo, self.share, t, x) {
                 // the law cannot act here: the integrator halts at the last accepted state
                 self.failure.get_or_insert((t, e));
                 return Control::Stop;
@@ -315,6 +347,7 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
     let spec = &s.spec;
     let (t0, t1) = (spec.time.start, spec.time.end);
     let mut servo = Servo::new(law, &servo_settings(s));
+    let share = shares_dynamics(plant, &servo);
     let ig = &spec.integrator;
     let mut ode = Integrator::new(
         ig.method,
@@ -334,6 +367,11 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
 
     let cols = columns(plant, servo.law());
     let mut traj = Trajectory::new(cols.clone());
+    // every row of the run is known in advance: reserve them so the columns never reallocate
+    let rows_expected = ((t1 - t0) / spec.time.output_dt).floor();
+    if rows_expected.is_finite() && rows_expected < 1e8 {
+        traj.reserve(rows_expected as usize + 1);
+    }
     // output rows at t0 + k dt, computed from k (as the ticks), so a row meant for an event time is at it
     let out_clock = SampleClock::from_period(t0, spec.time.output_dt);
     let mut next_out_k: usize = 0;
@@ -342,7 +380,7 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
     let mut t = t0;
     let eps = 1e-12 * (1.0 + t1.abs());
     let mut buf = vec![0.0; 2 * n];
-    let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
+    let mut rows = RowBuffer::new(2 * n);
     let mut row = Vec::with_capacity(cols.len());
     let mut last_progress = t0;
     let fail = |t: f64, e: ControlFailure| Outcome::ControllerFailed {
@@ -375,11 +413,11 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
         // a row at this event time shows its right side: after the events
         let to = out_clock.time(next_out_k);
         if (to - t).abs() <= eps {
-            rows.push((to, x.clone()));
+            rows.push(to, &x);
             next_out_k += 1;
         }
         if t >= t1 - eps {
-            flush_rows(plant, &mut servo, &mut rows, &mut row, &mut traj);
+            flush_rows(plant, &mut servo, share, &mut rows, &mut row, &mut traj);
             break;
         }
         // integrate to the next event; the rows strictly before it come from the steps' interpolants
@@ -392,6 +430,7 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
             fell: None,
             qdd: vec![0.0; n],
             diverged: None,
+            share,
         };
         let res = ode.integrate(&mut lp, t, t_next, &mut x, |step| {
             loop {
@@ -400,7 +439,7 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
                     break;
                 }
                 if step.interpolate(to.max(step.t_old()), &mut buf).is_ok() {
-                    rows.push((to, buf.clone()));
+                    rows.push(to, &buf);
                 }
                 next_out_k += 1;
             }
@@ -414,7 +453,7 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
         let failure = lp.failure.take();
         let diverged = lp.diverged.take();
         drop(lp);
-        flush_rows(plant, &mut servo, &mut rows, &mut row, &mut traj);
+        flush_rows(plant, &mut servo, share, &mut rows, &mut row, &mut traj);
         let integrator_stop = |t_ode: f64, cause: DivergeCause| match (&failure, &diverged) {
             (Some((te, e)), _) => fail(*te, e.clone()),
             (None, Some((te, why))) => Outcome::Diverged {
@@ -485,38 +524,68 @@ pub fn simulate<P: Plant, L: ControlLaw + ?Sized>(
     })
 }
 
+/// States waiting to become trajectory rows (one flat buffer reused over the run: no allocation per
+/// row).
+struct RowBuffer {
+    dim: usize,
+    t: Vec<f64>,
+    x: Vec<f64>,
+}
+
+impl RowBuffer {
+    fn new(dim: usize) -> RowBuffer {
+        RowBuffer {
+            dim,
+            t: Vec::new(),
+            x: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, t: f64, x: &[f64]) {
+        self.t.push(t);
+        self.x.extend_from_slice(x);
+    }
+
+    fn clear(&mut self) {
+        self.t.clear();
+        self.x.clear();
+    }
+}
+
 /// Turn buffered interpolated states into trajectory rows with every logged quantity.
 fn flush_rows<P: Plant, L: ControlLaw + ?Sized>(
     plant: &mut P,
     servo: &mut Servo<'_, L>,
-    rows: &mut Vec<(f64, Vec<f64>)>,
+    share: bool,
+    rows: &mut RowBuffer,
     row: &mut Vec<f64>,
     traj: &mut Trajectory,
 ) {
     let n = plant.dof();
-    for (t, x) in rows.drain(..) {
+    for (&t, x) in rows.t.iter().zip(rows.x.chunks_exact(rows.dim)) {
         row.clear();
         row.push(t);
-        row.extend_from_slice(&x);
-        let log = servo.log_row(t, &x);
+        row.extend_from_slice(x);
+        let ws = share
+            .then(|| plant.shared_dynamics(&x[..n], &x[n..]))
+            .flatten();
+        let log = servo.log_row(t, x, ws);
         row.extend_from_slice(log.tau_applied);
-        let law_signals: Vec<f64> = log.law_signals.to_vec();
-        let sat: Vec<f64> = log
-            .saturated
-            .iter()
-            .map(|&b| if b { 1.0 } else { 0.0 })
-            .collect();
-        let tau_cmd = log.tau_cmd.to_vec();
-        let law = servo.law();
+        // the law's record goes between the applied torques and the law's signals
         let k = row.len();
-        row.resize(k + law.record_names().len(), 0.0);
-        law.record(t, &x[..n], &x[n..], &mut row[k..]);
-        row.extend_from_slice(&law_signals);
-        row.extend_from_slice(&sat);
-        row.extend_from_slice(&tau_cmd);
+        let n_record = servo.law().record_names().len();
+        row.resize(k + n_record, 0.0);
+        let log = servo.log();
+        row.extend_from_slice(log.law_signals);
+        row.extend(log.saturated.iter().map(|&b| if b { 1.0 } else { 0.0 }));
+        row.extend_from_slice(log.tau_cmd);
+        servo
+            .law()
+            .record(t, &x[..n], &x[n..], &mut row[k..k + n_record]);
         let k = row.len();
         row.resize(k + plant.signal_names().len(), 0.0);
         plant.signals(&x[..n], &x[n..], &mut row[k..]);
         traj.push(row);
     }
+    rows.clear();
 }

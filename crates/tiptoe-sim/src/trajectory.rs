@@ -68,6 +68,13 @@ impl Trajectory {
         Ok(traj)
     }
 
+    /// Room for `rows` more rows in every column, so that pushing them does not reallocate.
+    pub fn reserve(&mut self, rows: usize) {
+        for c in &mut self.data {
+            c.reserve(rows);
+        }
+    }
+
     /// Append one row (must have one value per column).
     pub fn push(&mut self, row: &[f64]) {
         debug_assert_eq!(row.len(), self.columns.len());

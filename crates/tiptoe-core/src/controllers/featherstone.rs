@@ -299,6 +299,9 @@ pub struct Featherstone {
     state: State,
     // scratch, sized once
     ws: Workspace,
+    /// q̈1..q̈n that the last output planned (Eq 49), kept here because the output may have been
+    /// computed in the caller's workspace ([`ControlLaw::output_on`]).
+    qdd_planned: Vec<f64>,
     balance: Balance,
     /// Whether `balance` holds a usable model (D ≠ 0), and whether its Tc is real.
     balance_ok: bool,
@@ -395,6 +398,7 @@ impl Featherstone {
                 crossed: 0,
             },
             ws,
+            qdd_planned: vec![0.0; n],
             balance: Balance::new(n3),
             balance_ok: false,
             cache: Cache {
@@ -462,7 +466,7 @@ impl Featherstone {
     /// q̈ = (q̈1, G (ÿ2, ÿ3))) and whose inverse dynamics are its torques (scratch: valid after an
     /// output that succeeded).
     pub fn planned_qdd(&self) -> &[f64] {
-        self.ws.qdd.as_slice()
+        &self.qdd_planned
     }
 
     /// The current estimate of the error in the q1 reading (rad).
@@ -500,7 +504,7 @@ impl Featherstone {
         self.y2f = r.y2f;
         self.y3c.copy_from_slice(r.y3c);
         self.y3d_f.copy_from_slice(r.y3d_f);
-        self.control(s, tau)
+        self.control(s, None, tau)
     }
 
     /// Step 1: lengths and finite sensor readings.
@@ -514,6 +518,19 @@ impl Featherstone {
             });
         }
         self.check_sensed(s)
+    }
+
+    /// Step 1 for `output`: [`Featherstone::check_inputs`] and the length of `signals`.
+    fn check_output(&self, s: &Sensed, tau: &[f64], signals: &[f64]) -> Result<(), ControlFailure> {
+        self.check_inputs(s, tau)?;
+        if signals.len() != SIGNALS.len() {
+            return Err(ControlFailure::WrongLength {
+                what: "signals",
+                expected: SIGNALS.len(),
+                got: signals.len(),
+            });
+        }
+        Ok(())
     }
 
     /// Lengths and finite values of a sensed state.
@@ -592,20 +609,31 @@ impl Featherstone {
 
     /// Step 3: rows 0 and 1 of H (or all of H, on [`TorquePath::FullH`]), C and the balance model of
     /// the controller's model at the sensed state, q1 corrected by the drift estimate. Returns the Tc for the -1/Tc pole (the latched one where c_y ≤ 0).
-    /// Errors where D = 0: no control law exists there.
-    fn balance_model(&mut self, s: &Sensed) -> Result<f64, ControlFailure> {
+    /// Errors where D = 0: no control law exists there. `given`: a workspace holding the dynamics at
+    /// `s` already ([`ControlLaw::output_on`]), used instead of the law's own.
+    fn balance_model(
+        &mut self,
+        s: &Sensed,
+        given: Option<&mut Workspace>,
+    ) -> Result<f64, ControlFailure> {
         self.q_corrected.copy_from_slice(s.q);
         self.q_corrected[0] -= self.state.q1_bias;
-        momentum_rows(
-            &self.model,
-            &mut self.ws,
-            &self.q_corrected,
-            s.qd,
-            self.path,
-        );
         let k = self.control_index();
+        let ws = match given {
+            Some(ws) => ws,
+            None => {
+                momentum_rows(
+                    &self.model,
+                    &mut self.ws,
+                    &self.q_corrected,
+                    s.qd,
+                    self.path,
+                );
+                &mut self.ws
+            }
+        };
         let motion = self.plan.schedule().motion(k);
-        let status = self.balance.update(&self.model, &self.ws, motion, s.qd);
+        let status = self.balance.update(&self.model, ws, motion, s.qd);
         let c = &mut self.cache;
         c.valid = true;
         c.t = s.t;
@@ -677,21 +705,28 @@ impl Featherstone {
     /// Steps 7 and 8: Eq 49 rows 0 and 1,
     /// `[H01 H02; H11 H12] [q̈1; ÿ2] = [-L⃛/g - C0 - H03 ÿ3; -C1 - H13 ÿ3]`, then τ2..τn into `tau`
     /// ([`balance_torques::eq49`]); returns (q̈1, ÿ2). Needs ÿ3 in `ydd[1..]`.
-    fn eq49(&mut self, Lddd: f64, tau: &mut [f64]) -> Result<(f64, f64), ControlFailure> {
+    fn eq49(
+        &mut self,
+        Lddd: f64,
+        given: Option<&mut Workspace>,
+        tau: &mut [f64],
+    ) -> Result<(f64, f64), ControlFailure> {
         let motion = self.plan.schedule().motion(self.control_index());
         let demand = Demand {
             Lddd,
             y3dd: &self.ydd[1..],
         };
+        let ws = given.unwrap_or(&mut self.ws);
         let s = balance_torques::eq49(
             &self.model,
-            &mut self.ws,
+            ws,
             motion,
             &self.balance,
             &demand,
             self.path,
             &mut self.tau_out,
         );
+        self.qdd_planned.copy_from_slice(ws.qdd.as_slice());
         if let Some(k) = self.tau_out.iter().position(|t| !t.is_finite()) {
             return Err(ControlFailure::NonFiniteOutput {
                 joint: k + 2,
@@ -703,9 +738,14 @@ impl Featherstone {
         Ok((s.q1dd, s.y2dd))
     }
 
-    /// Steps 3-8 on the reference in scratch.
-    fn control(&mut self, s: &Sensed, tau: &mut [f64]) -> Result<Signals, ControlFailure> {
-        let Tc = self.balance_model(s)?;
+    /// Steps 3-8 on the reference in scratch; on the caller's dynamics at `s` if `given`.
+    fn control(
+        &mut self,
+        s: &Sensed,
+        mut given: Option<&mut Workspace>,
+        tau: &mut [f64],
+    ) -> Result<Signals, ControlFailure> {
+        let Tc = self.balance_model(s, given.as_deref_mut())?;
         let gains = self.gains(Tc)?;
         let k = self.control_index();
         let motion = self.plan.schedule().motion(k);
@@ -713,7 +753,7 @@ impl Featherstone {
         motion.y_from_qa(&s.qd[1..], &mut self.yd);
         let (Lddd, u) = self.balance_law(&gains);
         self.motion_law();
-        let (q1dd, y2dd) = self.eq49(Lddd, tau)?;
+        let (q1dd, y2dd) = self.eq49(Lddd, given, tau)?;
         let b = &self.balance;
         Ok(Signals {
             qf: self.y2f.q,
@@ -777,16 +817,35 @@ impl ControlLaw for Featherstone {
         tau: &mut [f64],
         signals: &mut [f64],
     ) -> Result<(), ControlFailure> {
-        self.check_inputs(s, tau)?;
-        if signals.len() != SIGNALS.len() {
-            return Err(ControlFailure::WrongLength {
-                what: "signals",
-                expected: SIGNALS.len(),
-                got: signals.len(),
-            });
-        }
+        self.check_output(s, tau, signals)?;
         self.reference(s.t)?;
-        let sig = self.control(s, tau)?;
+        let sig = self.control(s, None, tau)?;
+        sig.write(signals);
+        Ok(())
+    }
+
+    fn dynamics_model(&self) -> Option<&Model> {
+        Some(&self.model)
+    }
+
+    fn output_on(
+        &mut self,
+        s: &Sensed,
+        ws: &mut Workspace,
+        tau: &mut [f64],
+        signals: &mut [f64],
+    ) -> Result<(), ControlFailure> {
+        // with a drift estimate the law's q1 is not the sensed one: its own dynamics, at its own q
+        if self.state.q1_bias != 0.0
+            || crate::sizes::workspace("output_on", &self.model, ws).is_err()
+        {
+            return self.output(s, tau, signals);
+        }
+        self.check_output(s, tau, signals)?;
+        self.reference(s.t)?;
+        // h_and_c leaves everything momentum_rows does, on either torque path (the composite forces
+        // too): the caller's workspace stands in for the law's own
+        let sig = self.control(s, Some(ws), tau)?;
         sig.write(signals);
         Ok(())
     }
@@ -795,7 +854,7 @@ impl ControlLaw for Featherstone {
         let _ = dt;
         if !self.cache_hit(s) {
             self.check_sensed(s)?;
-            self.balance_model(s)?;
+            self.balance_model(s, None)?;
         }
         if self.balance_ok {
             self.state.latched_Tc = self.balance.Tc;
@@ -808,9 +867,14 @@ impl ControlLaw for Featherstone {
 
     fn next_event_after(&self, t: f64) -> Option<f64> {
         let schedule = self.plan.schedule();
-        (1..schedule.len())
+        let redefinition = (1..schedule.len())
             .map(|k| schedule.start_of(k))
-            .find(|&a| a > t)
+            .find(|&a| a > t);
+        let breakpoint = super::common::next_breakpoint_after(self.plan.commands(), t);
+        match (redefinition, breakpoint) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
     }
 
     fn cross_event(&mut self, t: f64) -> Result<(), ControlFailure> {

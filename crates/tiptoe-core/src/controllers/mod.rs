@@ -41,6 +41,7 @@ pub mod conformance;
 pub mod featherstone;
 
 use crate::error::Error;
+use crate::{Model, Workspace};
 
 pub mod azad2016;
 pub mod common;
@@ -164,6 +165,31 @@ pub trait ControlLaw: Send {
         &[]
     }
 
+    /// The model whose dynamics the law computes at each output, if it can take them from its caller
+    /// instead ([`ControlLaw::output_on`]). The default: `None`, the law computes its own.
+    fn dynamics_model(&self) -> Option<&Model> {
+        None
+    }
+
+    /// [`ControlLaw::output`] with the dynamics of the law's model at the sensed state already in `ws`:
+    /// [`crate::h_and_c`]`(model, ws, s.q, s.qd)` for a `model` with
+    /// [`Model::same_dynamics`] as [`ControlLaw::dynamics_model`]. A simulator whose robot is the
+    /// law's model, sensed exactly, computes them once for the plant and the law. The law reads the
+    /// kinematics, H, C and the composite inertias, and may write only `ws.qdd`, `ws.a` and `ws.f`, so the
+    /// caller's H and C stay valid. The same torques and signals as `output`, bit for bit, wherever the
+    /// law would compute its dynamics at `s.q` itself; where it would not (its own estimate of q1's
+    /// drift moves the state it evaluates), it ignores `ws` and does. The default: `output`.
+    fn output_on(
+        &mut self,
+        s: &Sensed,
+        ws: &mut Workspace,
+        tau: &mut [f64],
+        signals: &mut [f64],
+    ) -> Result<(), ControlFailure> {
+        let _ = ws;
+        self.output(s, tau, signals)
+    }
+
     /// What the law defines at time `t` (s) from the robot's true state (q, q̇ over q1..qn) alone,
     /// without sensing it: its commands, its own coordinates of the state. Logged at every output row,
     /// also between the samples of a sampled servo. `out.len() == record_names().len()`.
@@ -206,5 +232,17 @@ impl<L: ControlLaw + ?Sized> ControlLaw for Box<L> {
     }
     fn record(&self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         (**self).record(t, q, qd, out)
+    }
+    fn dynamics_model(&self) -> Option<&Model> {
+        (**self).dynamics_model()
+    }
+    fn output_on(
+        &mut self,
+        s: &Sensed,
+        ws: &mut Workspace,
+        tau: &mut [f64],
+        signals: &mut [f64],
+    ) -> Result<(), ControlFailure> {
+        (**self).output_on(s, ws, tau, signals)
     }
 }
