@@ -43,11 +43,15 @@ pub fn forward_dynamics_from_h_and_c<'w>(
     crate::sizes::workspace("forward_dynamics", model, ws)?;
     crate::sizes::joint_slice("forward_dynamics", "tau", model, tau.len())?;
     let n = model.dof();
+    // H' = H without joint 0's row and column, into the lower triangle of `chol` (column-major
+    // slices: no index arithmetic per entry beyond the offsets)
+    let (nb, h) = (n + 1, ws.H.as_slice());
+    let chol = ws.chol.as_mut_slice();
+    for j in 0..n {
+        chol[j + j * n..(j + 1) * n].copy_from_slice(&h[(j + 1) + (j + 1) * nb..(j + 2) * nb]);
+    }
     for (i, (qdd, tau)) in ws.qdd.iter_mut().zip(&tau[..n]).enumerate() {
         *qdd = tau - ws.C[i + 1];
-        for j in 0..=i {
-            ws.chol[(i, j)] = ws.H[(i + 1, j + 1)];
-        }
     }
     cholesky_solve_in_place(&mut ws.chol, ws.qdd.as_mut_slice()).map_err(|j| {
         Error::InvalidState {
@@ -63,43 +67,50 @@ pub fn forward_dynamics_from_h_and_c<'w>(
 }
 
 /// Factor the lower triangle of `a` (overwritten by L with A = L Lᵀ) and solve A x = b in place.
-/// Errors with the joint number (1-based) at which `a` is found not positive definite.
+/// Errors with the joint number (1-based) at which `a` is found not positive definite. On the
+/// column-major entries (`a[(i, j)]` is `m[i + j n]`) with the columns as slices, so the inner sums
+/// run over contiguous memory without per-entry index checks.
 fn cholesky_solve_in_place(
     a: &mut nalgebra::DMatrix<f64>,
     b: &mut [f64],
 ) -> std::result::Result<(), usize> {
     let n = b.len();
+    let m = &mut a.as_mut_slice()[..n * n];
+    // row j of L to the left of the diagonal is l_jk = m[j + k n], k < j; column j below it m[i + j n]
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let mut d = m[j + j * n];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            let l = m[j + k * n];
+            d -= l * l;
         }
         if d.is_nan() || d <= 0.0 {
             return Err(j + 1);
         }
         let d = d.sqrt();
-        a[(j, j)] = d;
+        m[j + j * n] = d;
         for i in j + 1..n {
-            let mut s = a[(i, j)];
+            let mut s = m[i + j * n];
             for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
+                s -= m[i + k * n] * m[j + k * n];
             }
-            a[(i, j)] = s / d;
+            m[i + j * n] = s / d;
         }
     }
+    // L y = b (forward), then Lᵀ x = y (backward: column i of L is row i of Lᵀ, contiguous)
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
-            s -= a[(i, k)] * b[k];
+            s -= m[i + k * n] * b[k];
         }
-        b[i] = s / a[(i, i)];
+        b[i] = s / m[i + i * n];
     }
     for i in (0..n).rev() {
+        let col = &m[i * n..(i + 1) * n];
         let mut s = b[i];
         for k in i + 1..n {
-            s -= a[(k, i)] * b[k];
+            s -= col[k] * b[k];
         }
-        b[i] = s / a[(i, i)];
+        b[i] = s / col[i];
     }
     Ok(())
 }

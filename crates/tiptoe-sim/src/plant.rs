@@ -5,6 +5,7 @@
 //! with kinematic loops, or one in 3D, would be another [`Plant`] behind the same trait.
 #![allow(non_snake_case)]
 
+use tiptoe_core::crba::composite_forces;
 use tiptoe_core::kinematics::{point_world, position_kinematics};
 use tiptoe_core::{
     forward_dynamics_from_h_and_c, h_and_c, summary, Balance, BalanceMotion, Model, Workspace,
@@ -67,6 +68,9 @@ pub struct FallWatch {
 pub struct TreePlant {
     model: Model,
     ws: Workspace,
+    /// The workspace of the logged quantities at output rows, apart from `ws` so that logging a row
+    /// does not discard the dynamics `ws` holds for the integrator's next call.
+    log_ws: Workspace,
     watch: FallWatch,
     tau_full: Vec<f64>,
     /// The state (q, q̇) whose dynamics (kinematics, H, C, the composite inertias) `ws` holds, if
@@ -96,6 +100,7 @@ impl TreePlant {
         names.extend((2..=n).map(|j| format!("Gv_q{j}")));
         Ok(TreePlant {
             ws: Workspace::new(&model),
+            log_ws: Workspace::new(&model),
             tau_full: vec![0.0; n],
             memo: vec![0.0; 2 * n],
             memo_valid: false,
@@ -194,10 +199,18 @@ impl Plant for TreePlant {
     }
 
     fn signals(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        self.dynamics_at(q, qd);
+        // the balance model reads the poses and the composite inertias (rows 0 and 1 of H from
+        // ws.F), not C: the dynamics held if at this state (a law computed on them), else those alone
+        let ws = if self.holds(q, qd) {
+            &self.ws
+        } else {
+            position_kinematics(&self.model, &mut self.log_ws, q);
+            composite_forces(&self.model, &mut self.log_ws);
+            &self.log_ws
+        };
         // c_x, c_y and Gv are filled even where the balance model does not exist (D = 0, c_y ≤ 0)
         for (k, (m, b)) in self.single_joint.iter_mut().enumerate() {
-            let _ = b.update(&self.model, &self.ws, m, qd);
+            let _ = b.update(&self.model, ws, m, qd);
             out[2 + k] = b.Gv;
         }
         let b = &self.single_joint[0].1;
