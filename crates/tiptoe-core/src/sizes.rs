@@ -25,8 +25,27 @@ fn joints(model: &Model) -> String {
     format!("the model {:?} has {} joints", model.name, model.dof())
 }
 
+// Each check is an inlined comparison in front of a cold function that builds the error (and checks
+// again): on the hot path of a control tick or an integrator stage a check costs a few instructions.
+
 /// `found == n` for a slice of q1..qn of `model`.
+#[inline]
 pub(crate) fn joint_slice(
+    function: &'static str,
+    argument: &'static str,
+    model: &Model,
+    found: usize,
+) -> Result<()> {
+    if found == model.dof() {
+        Ok(())
+    } else {
+        joint_slice_error(function, argument, model, found)
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn joint_slice_error(
     function: &'static str,
     argument: &'static str,
     model: &Model,
@@ -46,7 +65,18 @@ pub(crate) fn joint_slice(
 }
 
 /// The workspace was made for `model` (or a model with the same tree).
+#[inline]
 pub(crate) fn workspace(function: &'static str, model: &Model, ws: &Workspace) -> Result<()> {
+    if ws.H.nrows() == model.parent.len() && ws.parent[..] == model.parent[..] {
+        Ok(())
+    } else {
+        workspace_error(function, model, ws)
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn workspace_error(function: &'static str, model: &Model, ws: &Workspace) -> Result<()> {
     let nb = model.dof() + 1;
     let found = ws.H.nrows();
     if found != nb || ws.parent.len() != nb {
@@ -80,7 +110,19 @@ pub(crate) fn workspace(function: &'static str, model: &Model, ws: &Workspace) -
 }
 
 /// The balance motion was made for `model`.
+#[inline]
 pub(crate) fn motion(function: &'static str, model: &Model, m: &BalanceMotion) -> Result<()> {
+    let consistent = m.pivot < m.W.len() && m.y3_joints.len() + 1 == m.W.len();
+    if m.W.len() == model.dof().saturating_sub(1) && consistent {
+        Ok(())
+    } else {
+        motion_error(function, model, m)
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn motion_error(function: &'static str, model: &Model, m: &BalanceMotion) -> Result<()> {
     let expected = model.dof().saturating_sub(1);
     let consistent = m.pivot < m.W.len() && m.y3_joints.len() + 1 == m.W.len();
     if m.W.len() != expected || !consistent {
@@ -99,7 +141,19 @@ pub(crate) fn motion(function: &'static str, model: &Model, m: &BalanceMotion) -
 }
 
 /// The balance result has room for the motion's y3 coordinates.
+#[inline]
 pub(crate) fn balance(function: &'static str, m: &BalanceMotion, b: &Balance) -> Result<()> {
+    let n3 = m.n3();
+    if b.H03.len() == n3 && b.H13.len() == n3 && b.E.len() == n3 && b.Y3.len() == n3 {
+        Ok(())
+    } else {
+        balance_error(function, m, b)
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn balance_error(function: &'static str, m: &BalanceMotion, b: &Balance) -> Result<()> {
     let n3 = m.n3();
     for (argument, found) in [
         ("self.H03", b.H03.len()),
@@ -122,6 +176,7 @@ pub(crate) fn balance(function: &'static str, m: &BalanceMotion, b: &Balance) ->
 
 /// Panics with the error's message: the rule for kernels that return no `Result`.
 #[track_caller]
+#[inline]
 pub(crate) fn or_panic(r: Result<()>) {
     if let Err(e) = r {
         panic!("{e}");
