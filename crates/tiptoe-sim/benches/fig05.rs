@@ -35,8 +35,18 @@ fn bench(c: &mut Criterion) {
     c.bench_function("sim/fig05_tracking_unlogged", |b| {
         b.iter(|| black_box(run(black_box(&sparse), |_| {}).map(|r| r.stats.evaluations)))
     });
-    // the same run with Dormand-Prince 8(5,3) at rel_tol = abs_tol = 1e-6, which reaches an error in q
-    // of 1.2e-6 rad against the 1e-12 run where dopri5 reaches 3.3e-6 (`bench_report work-precision`)
+    // the same run at the accuracy the paper's tolerance gave before the integration stopped at the
+    // command's breakpoints: dopri5 at rel_tol = abs_tol = 1e-5 reaches a largest error in q of
+    // 3.28e-6 rad against the 1e-12 run, where rel_tol 1e-6 reached 3.30e-6 without the breakpoints
+    // and reaches 3.7e-7 with them (`bench_report work-precision`)
+    let mut equal = scenario.clone();
+    equal.spec.integrator.rel_tol = 1e-5;
+    equal.spec.integrator.abs_tol = 1e-5;
+    c.bench_function("sim/fig05_tracking_equal_accuracy", |b| {
+        b.iter(|| black_box(run(black_box(&equal), |_| {}).map(|r| r.stats.evaluations)))
+    });
+    // the same run with Dormand-Prince 8(5,3) at rel_tol = abs_tol = 1e-6 (`bench_report
+    // work-precision` gives its error)
     let mut dop853 = scenario.clone();
     dop853.spec.integrator.method = Method::Dop853;
     let once = run(&dop853, |_| {}).unwrap_or_else(|e| panic!("{e}"));
