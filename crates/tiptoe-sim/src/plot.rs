@@ -41,8 +41,7 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::{
     BitMapBackend, ChartBuilder, Circle, DashedLineSeries, DrawingArea, DrawingBackend,
-    EmptyElement, IntoDrawingArea, LineSeries, PathElement, RGBColor, Rectangle, SVGBackend,
-    SeriesLabelPosition, ShapeStyle,
+    IntoDrawingArea, LineSeries, PathElement, RGBColor, Rectangle, SVGBackend, ShapeStyle, Text,
 };
 use plotters::style::{Color as _, FontStyle, TRANSPARENT, WHITE};
 use serde::{Deserialize, Serialize};
@@ -723,78 +722,326 @@ fn polylines(
     lines
 }
 
-/// Chooses the legend's corner: the one whose legend-sized box covers the fewest data points.
-fn legend_position(
-    panel: &Panel,
-    pl: &PanelLayout,
-    plot_px: (f64, f64),
-) -> (SeriesLabelPosition, usize) {
-    let labels: Vec<&str> = panel
+/// A drawing backend that draws nothing: the layout pass measures the figure on it (plot areas, text
+/// sizes) before anything is drawn.
+struct Measure(u32, u32);
+
+impl DrawingBackend for Measure {
+    type ErrorType = std::convert::Infallible;
+    fn get_size(&self) -> (u32, u32) {
+        (self.0, self.1)
+    }
+    fn ensure_prepared(
+        &mut self,
+    ) -> Result<(), plotters_backend::DrawingErrorKind<Self::ErrorType>> {
+        Ok(())
+    }
+    fn present(&mut self) -> Result<(), plotters_backend::DrawingErrorKind<Self::ErrorType>> {
+        Ok(())
+    }
+    fn draw_pixel(
+        &mut self,
+        _: plotters_backend::BackendCoord,
+        _: plotters_backend::BackendColor,
+    ) -> Result<(), plotters_backend::DrawingErrorKind<Self::ErrorType>> {
+        Ok(())
+    }
+}
+
+/// Where a panel's legend went, in pixels of the figure (x right, y down).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegendPlacement {
+    /// The legend's box: left, top, right, bottom.
+    pub legend: [f64; 4],
+    /// The plot area: left, top, right, bottom (the pixel centres of its edges).
+    pub plot: [f64; 4],
+    /// The plot area's x range (data units), left to right.
+    pub x: (f64, f64),
+    /// Its y range, bottom to top.
+    pub y: (f64, f64),
+    /// Whether the legend sits outside the plot area, to its right.
+    pub outside: bool,
+}
+
+impl LegendPlacement {
+    /// The pixel of a data point (x right, y down).
+    pub fn pixel(&self, x: f64, y: f64) -> (f64, f64) {
+        let [l, t, r, b] = self.plot;
+        (
+            l + (x - self.x.0) / (self.x.1 - self.x.0) * (r - l),
+            b - (y - self.y.0) / (self.y.1 - self.y.0) * (b - t),
+        )
+    }
+}
+
+/// Legend geometry (pixels): inner padding, height of a row, length of the sample line, and the gap
+/// between the sample and the text, and between the legend and the plot's edges.
+const LEGEND_PAD: f64 = 6.0;
+const LEGEND_ROW: f64 = 20.0;
+const LEGEND_SAMPLE: f64 = 24.0;
+const LEGEND_GAP: f64 = 8.0;
+
+/// The labelled series of a panel, with their index in it (which picks their palette colour).
+fn labelled(panel: &Panel) -> impl Iterator<Item = (usize, &Series)> {
+    panel
         .series
         .iter()
-        .map(|s| s.label.as_str())
-        .filter(|l| !l.is_empty())
-        .collect();
-    let chars = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
-    let font = f64::from(LEGEND_FONT);
-    let box_w = 50.0 + chars as f64 * 0.6 * font;
-    let box_h = 14.0 + labels.len() as f64 * (font + 6.0);
-    let fw = (box_w / plot_px.0.max(1.0)).min(1.0);
-    let fh = (box_h / plot_px.1.max(1.0)).min(1.0);
-    // Corners in order of preference, as fractions of the plot: (u0, u1, v0, v1), v up.
-    let candidates = [
-        (
-            SeriesLabelPosition::UpperRight,
-            (1.0 - fw, 1.0, 1.0 - fh, 1.0),
-        ),
-        (SeriesLabelPosition::UpperLeft, (0.0, fw, 1.0 - fh, 1.0)),
-        (SeriesLabelPosition::LowerRight, (1.0 - fw, 1.0, 0.0, fh)),
-        (SeriesLabelPosition::LowerLeft, (0.0, fw, 0.0, fh)),
-        (
-            SeriesLabelPosition::UpperMiddle,
-            (0.5 - fw / 2.0, 0.5 + fw / 2.0, 1.0 - fh, 1.0),
-        ),
-        (
-            SeriesLabelPosition::LowerMiddle,
-            (0.5 - fw / 2.0, 0.5 + fw / 2.0, 0.0, fh),
-        ),
-    ];
-    let (xw, yw) = (pl.x.1 - pl.x.0, pl.y.1 - pl.y.0);
-    let mut counts = [0usize; 6];
+        .enumerate()
+        .filter(|(_, s)| !s.label.is_empty())
+}
+
+/// Width and height of a panel's legend (pixels), `None` if no series has a label.
+fn legend_size<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+) -> Option<(f64, f64)> {
+    use plotters::style::IntoTextStyle as _;
+    let style = (FONT_FAMILY, LEGEND_FONT).into_text_style(area);
+    let (mut n, mut text_w) = (0usize, 0f64);
+    for (_, s) in labelled(panel) {
+        n += 1;
+        let w = area.estimate_text_size(&s.label, &style).map_or(
+            s.label.chars().count() as f64 * 0.6 * f64::from(LEGEND_FONT),
+            |(w, _)| f64::from(w),
+        );
+        text_w = text_w.max(w);
+    }
+    (n > 0).then_some((
+        2.0 * LEGEND_PAD + LEGEND_SAMPLE + LEGEND_GAP + text_w,
+        2.0 * LEGEND_PAD + n as f64 * LEGEND_ROW,
+    ))
+}
+
+/// How many pieces of the panel's drawing (segments of curves, highlights, markers, lone points) a
+/// box (left, top, right, bottom; pixels) touches, with the plot mapped as `at` maps it.
+fn drawing_under(panel: &Panel, at: &LegendPlacement, rect: [f64; 4]) -> usize {
+    let mut hits = 0;
+    let touches = |a: (f64, f64), b: (f64, f64), slack: f64| {
+        let (pa, pb) = (at.pixel(a.0, a.1), at.pixel(b.0, b.1));
+        clip_segment(
+            pa,
+            pb,
+            (rect[0] - slack, rect[2] + slack),
+            (rect[1] - slack, rect[3] + slack),
+        )
+        .is_some()
+    };
+    let line_slack = f64::from(LINE_WIDTH) + 2.0;
     for s in &panel.series {
-        // Subsample long series: a few thousand points per curve judge the corners well enough; a
-        // short one is filled in between its points, so that its lines count, not only its points.
-        let step = (s.x.len() / 4000).max(1);
-        let fill = (4000 / s.x.len().max(1)).clamp(1, 50);
-        let pts: Vec<(f64, f64)> = finite_points(s).step_by(step).collect();
-        let mut samples = Vec::with_capacity(pts.len() * fill);
-        for (k, &(x, y)) in pts.iter().enumerate() {
-            samples.push((x, y));
-            if let Some(&(x1, y1)) = pts.get(k + 1) {
-                for i in 1..fill {
-                    let a = i as f64 / fill as f64;
-                    samples.push((x + a * (x1 - x), y + a * (y1 - y)));
-                }
+        for line in polylines(s, |_| true, at.x, at.y) {
+            if line.len() == 1 {
+                hits += usize::from(touches(line[0], line[0], line_slack + 1.0));
+            }
+            hits += line
+                .windows(2)
+                .filter(|w| touches(w[0], w[1], line_slack))
+                .count();
+        }
+        if let Some(mask) = &s.highlight {
+            let flagged = |i: usize| mask.get(i).copied().unwrap_or(false);
+            let slack = f64::from(HIGHLIGHT_WIDTH) / 2.0 + 1.0;
+            for line in polylines(s, flagged, at.x, at.y) {
+                hits += line
+                    .windows(2)
+                    .filter(|w| touches(w[0], w[1], slack))
+                    .count()
+                    + usize::from(line.len() == 1 && touches(line[0], line[0], slack));
             }
         }
-        for (px, py) in samples {
-            let (u, v) = ((px - pl.x.0) / xw, (py - pl.y.0) / yw);
-            for (count, (_, (u0, u1, v0, v1))) in counts.iter_mut().zip(&candidates) {
-                // A little slack around the box: a curve just touching the legend also hurts.
-                if u >= u0 - 0.02 && u <= u1 + 0.02 && v >= v0 - 0.04 && v <= v1 + 0.04 {
-                    *count += 1;
+        if s.markers {
+            let r = f64::from(LINE_WIDTH) + 3.0;
+            hits += finite_points(s).filter(|&p| touches(p, p, r)).count();
+        }
+    }
+    hits
+}
+
+/// The panel areas of a figure: the root less the title, split evenly.
+fn panel_areas<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+) -> Vec<DrawingArea<DB, Shift>> {
+    let body = if fig.title.is_empty() {
+        root.clone()
+    } else {
+        root.split_vertically(TITLE_HEIGHT).1
+    };
+    if fig.panels.is_empty() {
+        return Vec::new();
+    }
+    body.split_evenly((fig.panels.len(), 1))
+}
+
+/// Where each panel's legend goes (`None`: no labelled series, or a drawing panel), and the width of
+/// the column kept right of the plots for legends outside them (0 if all are inside).
+///
+/// The rule: a legend sits inside its plot in the first of the corners (upper right, upper left, lower
+/// right, lower left), the middles of the top and bottom edges and of the right and left edges, where
+/// it covers no piece of any curve, highlight or marker (with a few pixels' slack). If any panel of the
+/// figure has no such place, every legend of the figure goes outside, into a column to the right of
+/// the plots, so that stacked panels keep one width and their time axes stay aligned.
+fn place_legends(
+    fig: &Figure,
+    layout: &Layout,
+) -> Result<(Vec<Option<LegendPlacement>>, u32), PlotError> {
+    register_font()?;
+    // per panel: the plot's mapping and the legend's size (pixels)
+    type Measured = Vec<Option<(LegendPlacement, (f64, f64))>>;
+    let measure = |right: u32| -> Result<Measured, PlotError> {
+        let root = Measure(fig.width, fig.height).into_drawing_area();
+        let areas = panel_areas(&root, fig);
+        let mut out = Vec::new();
+        for ((panel, pl), area) in fig.panels.iter().zip(&layout.panels).zip(&areas) {
+            let size = match (&panel.drawing, legend_size(area, panel)) {
+                (None, Some(size)) => size,
+                _ => {
+                    out.push(None);
+                    continue;
                 }
+            };
+            let chart = build_chart(area, panel, pl, right)?;
+            let (xr, yr) = chart.plotting_area().get_pixel_range();
+            let plot = [
+                f64::from(xr.start),
+                f64::from(yr.start),
+                f64::from(xr.end - 1),
+                f64::from(yr.end - 1),
+            ];
+            let at = LegendPlacement {
+                legend: [0.0; 4],
+                plot,
+                x: pl.x,
+                y: pl.y,
+                outside: false,
+            };
+            out.push(Some((at, size)));
+        }
+        Ok(out)
+    };
+    let inside = measure(0)?;
+    let mut placements = Vec::new();
+    let mut all_inside = true;
+    for (panel, m) in fig.panels.iter().zip(&inside) {
+        let Some((at, (w, h))) = m else {
+            placements.push(None);
+            continue;
+        };
+        let [l, t, r, b] = at.plot;
+        let g = LEGEND_GAP;
+        let (xl, xr, xm) = (l + g, r - g - w, 0.5 * (l + r - w));
+        let (yt, yb, ym) = (t + g, b - g - h, 0.5 * (t + b - h));
+        let fits = w + 2.0 * g <= r - l && h + 2.0 * g <= b - t;
+        let corners = [
+            (xr, yt),
+            (xl, yt),
+            (xr, yb),
+            (xl, yb),
+            (xm, yt),
+            (xm, yb),
+            (xr, ym),
+            (xl, ym),
+        ];
+        let free = corners
+            .iter()
+            .map(|&(x, y)| [x, y, x + w, y + h])
+            .find(|&rect| fits && drawing_under(panel, at, rect) == 0);
+        match free {
+            Some(rect) => placements.push(Some(LegendPlacement {
+                legend: rect,
+                ..at.clone()
+            })),
+            None => {
+                all_inside = false;
+                placements.push(None);
             }
         }
     }
-    let mut best = 0;
-    for i in 1..candidates.len() {
-        if counts[i] < counts[best] {
-            best = i;
-        }
+    if all_inside {
+        return Ok((placements, 0));
     }
-    let pos = candidates[best].0.clone();
-    (pos, labels.len())
+    let widest = inside
+        .iter()
+        .flatten()
+        .map(|(_, (w, _))| *w)
+        .fold(0.0, f64::max);
+    let column = (widest + 2.0 * LEGEND_GAP).ceil() as u32;
+    let outside = measure(column)?;
+    let placements = outside
+        .into_iter()
+        .map(|m| {
+            m.map(|(at, (w, h))| {
+                let (x, y) = (at.plot[2] + LEGEND_GAP, at.plot[1]);
+                LegendPlacement {
+                    legend: [x, y, x + w, y + h],
+                    outside: true,
+                    ..at
+                }
+            })
+        })
+        .collect();
+    Ok((placements, column))
+}
+
+/// Where the legends of `fig` go when it is rendered: one entry per panel (`None` for a panel without
+/// labelled series or a drawing panel), in pixels of the figure. See [`render`] for the rule.
+pub fn legend_placements(fig: &Figure) -> Result<Vec<Option<LegendPlacement>>, PlotError> {
+    let layout = Layout::new(fig)?;
+    Ok(place_legends(fig, &layout)?.0)
+}
+
+/// Draws a panel's legend at its place: a white box with a grey border, a sample of each labelled
+/// curve's line and its label.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    at: &LegendPlacement,
+) -> Result<(), PlotError> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    use plotters::style::IntoFont as _;
+    let (bx, by) = area.get_base_pixel();
+    let px = |x: f64, y: f64| ((x.round() as i32) - bx, (y.round() as i32) - by);
+    let [l, t, r, b] = at.legend;
+    area.draw(&Rectangle::new(
+        [px(l, t), px(r, b)],
+        WHITE.mix(0.88).filled(),
+    ))
+    .map_err(draw_err)?;
+    area.draw(&Rectangle::new(
+        [px(l, t), px(r, b)],
+        ShapeStyle::from(RGBColor(150, 150, 150)).stroke_width(1),
+    ))
+    .map_err(draw_err)?;
+    let text = (FONT_FAMILY, LEGEND_FONT)
+        .into_font()
+        .color(&RGBColor(0, 0, 0))
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    for (row, (index, s)) in labelled(panel).enumerate() {
+        let y = t + LEGEND_PAD + (row as f64 + 0.5) * LEGEND_ROW;
+        let x = l + LEGEND_PAD;
+        let style = ShapeStyle::from(rgb(s.color, index)).stroke_width(LINE_WIDTH);
+        for (a, c) in legend_pieces(s.style) {
+            area.draw(&PathElement::new(
+                vec![px(x + f64::from(a), y), px(x + f64::from(c), y)],
+                style,
+            ))
+            .map_err(draw_err)?;
+        }
+        if s.markers {
+            area.draw(&Circle::new(
+                px(x + 0.5 * LEGEND_SAMPLE, y),
+                LINE_WIDTH + 2,
+                style.color.filled(),
+            ))
+            .map_err(draw_err)?;
+        }
+        area.draw(&Text::new(
+            s.label.clone(),
+            px(x + LEGEND_SAMPLE + LEGEND_GAP, y),
+            text.clone(),
+        ))
+        .map_err(draw_err)?;
+    }
+    Ok(())
 }
 
 /// The three pieces of a legend sample line, in pixels from its left end.
@@ -811,52 +1058,62 @@ fn draw_figure<DB: DrawingBackend>(
     fig: &Figure,
     layout: &Layout,
 ) -> Result<(), PlotError> {
+    let (legends, column) = place_legends(fig, layout)?;
     root.fill(&WHITE).map_err(draw_err)?;
-    let body = if fig.title.is_empty() {
-        root.clone()
-    } else {
-        let (top, rest) = root.split_vertically(TITLE_HEIGHT);
+    if !fig.title.is_empty() {
+        let (top, _) = root.split_vertically(TITLE_HEIGHT);
         top.titled(&fig.title, (FONT_FAMILY, TITLE_FONT))
             .map_err(draw_err)?;
-        rest
-    };
-    if fig.panels.is_empty() {
-        return Ok(());
     }
-    let areas = body.split_evenly((fig.panels.len(), 1));
-    for ((panel, pl), area) in fig.panels.iter().zip(&layout.panels).zip(&areas) {
-        draw_panel(area, panel, pl)?;
+    let areas = panel_areas(root, fig);
+    for (((panel, pl), area), legend) in fig
+        .panels
+        .iter()
+        .zip(&layout.panels)
+        .zip(&areas)
+        .zip(&legends)
+    {
+        draw_panel(area, panel, pl, column, legend.as_ref())?;
     }
     Ok(())
+}
+
+/// The chart of a graph panel: its caption, label areas and margins, `right` more pixels on the right
+/// for a column of legends.
+fn build_chart<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, Shift>,
+    panel: &Panel,
+    pl: &PanelLayout,
+    right: u32,
+) -> Result<Chart<'a, DB>, PlotError> {
+    let x_area: u32 = if pl.show_x_label { 50 } else { 28 };
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin_top(10)
+        .margin_right(24 + right)
+        .margin_left(6)
+        .margin_bottom(4)
+        .x_label_area_size(x_area)
+        .y_label_area_size(78);
+    if let Some(title) = &panel.title {
+        builder.caption(title, (FONT_FAMILY, CAPTION_FONT));
+    }
+    builder
+        .build_cartesian_2d(pl.x.0..pl.x.1, pl.y.0..pl.y.1)
+        .map_err(draw_err)
 }
 
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
     pl: &PanelLayout,
+    column: u32,
+    legend: Option<&LegendPlacement>,
 ) -> Result<(), PlotError> {
     if panel.drawing.is_some() {
         return draw_drawing(area, panel, pl);
     }
-    let x_area: u32 = if pl.show_x_label { 50 } else { 28 };
-    let y_area: u32 = 78;
-    let caption_h: u32 = if panel.title.is_some() { 26 } else { 0 };
-    let (margin_top, margin_right, margin_left) = (10u32, 24u32, 6u32);
-
-    let mut builder = ChartBuilder::on(area);
-    builder
-        .margin_top(margin_top)
-        .margin_right(margin_right)
-        .margin_left(margin_left)
-        .margin_bottom(4)
-        .x_label_area_size(x_area)
-        .y_label_area_size(y_area);
-    if let Some(title) = &panel.title {
-        builder.caption(title, (FONT_FAMILY, CAPTION_FONT));
-    }
-    let mut chart = builder
-        .build_cartesian_2d(pl.x.0..pl.x.1, pl.y.0..pl.y.1)
-        .map_err(draw_err)?;
+    let mut chart = build_chart(area, panel, pl, column)?;
 
     let (x_step, y_step) = (tick_step(pl.x, X_TICKS), tick_step(pl.y, Y_TICKS));
     let x_fmt = move |v: &f64| tick_label(*v, x_step);
@@ -887,23 +1144,8 @@ fn draw_panel<DB: DrawingBackend>(
         )))
         .map_err(draw_err)?;
 
-    let (w, h) = area.dim_in_pixel();
-    let plot_px = (
-        f64::from(w.saturating_sub(y_area + margin_left + margin_right)),
-        f64::from(h.saturating_sub(x_area + caption_h + margin_top + 4)),
-    );
-    let (position, labelled) = legend_position(panel, pl, plot_px);
-    if labelled > 0 {
-        chart
-            .configure_series_labels()
-            .position(position)
-            .margin(8)
-            .legend_area_size(30)
-            .label_font((FONT_FAMILY, LEGEND_FONT))
-            .background_style(WHITE.mix(0.88))
-            .border_style(RGBColor(150, 150, 150))
-            .draw()
-            .map_err(draw_err)?;
+    if let Some(at) = legend {
+        draw_legend(area, panel, at)?;
     }
     Ok(())
 }
@@ -947,20 +1189,6 @@ fn draw_curves<'a, DB: DrawingBackend + 'a>(
     for (index, s) in panel.series.iter().enumerate() {
         let color = rgb(s.color, index);
         let style = ShapeStyle::from(color).stroke_width(LINE_WIDTH);
-        if !s.label.is_empty() {
-            let pieces = legend_pieces(s.style);
-            chart
-                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-                .map_err(draw_err)?
-                .label(s.label.as_str())
-                .legend(move |(lx, ly)| {
-                    let [a, b, c] = pieces;
-                    EmptyElement::at((lx, ly))
-                        + PathElement::new(vec![(a.0, 0), (a.1, 0)], style)
-                        + PathElement::new(vec![(b.0, 0), (b.1, 0)], style)
-                        + PathElement::new(vec![(c.0, 0), (c.1, 0)], style)
-                });
-        }
         if s.markers {
             chart
                 .draw_series(
@@ -1373,14 +1601,36 @@ mod tests {
 
     #[test]
     fn legend_avoids_the_data() {
-        // A curve that fills the top right: the legend should go elsewhere.
+        // A curve that fills the top right: the legend goes to the upper left, inside.
         let t: Vec<f64> = (0..=100).map(|i| f64::from(i) * 0.01).collect();
         let y: Vec<f64> = t.iter().map(|&t| if t > 0.5 { 1.0 } else { 0.0 }).collect();
-        let panel = Panel::new("t", "y").with_series(Series::new("step", t, y));
+        let panel = Panel::new("t", "y").with_series(Series::new("step", t.clone(), y));
         let fig = Figure::new("", vec![panel]);
-        let layout = Layout::new(&fig).unwrap();
-        let (pos, n) = legend_position(&fig.panels[0], &layout.panels[0], (800.0, 200.0));
-        assert_eq!(n, 1);
-        assert!(matches!(pos, SeriesLabelPosition::UpperLeft));
+        let at = legend_placements(&fig).unwrap()[0].clone().unwrap();
+        assert!(!at.outside);
+        let [l, _, r, _] = at.plot;
+        assert!(at.legend[0] < 0.5 * (l + r) && at.legend[1] < at.plot[1] + 20.0);
+        // Noise over the whole plot: no place inside is free, the legend goes to the right of it,
+        // and the second panel's legend with it so that both plots keep one width.
+        let noise: Vec<f64> = (0..=100).map(|i| f64::from((i * 37) % 11)).collect();
+        let quiet = vec![0.0; t.len()];
+        let fig = Figure::new(
+            "",
+            vec![
+                Panel::new("t", "y").with_series(Series::new("noise", t.clone(), noise)),
+                Panel::new("t", "y").with_series(Series::new("quiet", t, quiet)),
+            ],
+        );
+        let p = legend_placements(&fig).unwrap();
+        let (a, b) = (p[0].clone().unwrap(), p[1].clone().unwrap());
+        assert!(a.outside && b.outside);
+        assert!(a.legend[0] > a.plot[2] && f64::from(fig.width) >= a.legend[2]);
+        assert_eq!(a.plot[2], b.plot[2]);
+        // the SVG draws each label once
+        let svg = render_svg_string(&fig).unwrap();
+        assert_eq!(
+            svg.matches(">\nnoise\n<").count() + svg.matches(">noise<").count(),
+            1
+        );
     }
 }

@@ -1,5 +1,7 @@
 //! The trade-off study of Fig 12 (scenarios/tradeoff/fig12-speed.toml): its race and its sweep.
 
+mod legend_check;
+
 use std::path::PathBuf;
 use tiptoe_sim::tradeoff::Tradeoff;
 
@@ -43,6 +45,8 @@ fn the_sweep_without_the_filter_trades_speed_for_wrong_way_excursion() {
         assert!(w[1].settle < w[0].settle, "{w:?}");
         assert!(w[1].wrong_way > w[0].wrong_way, "{w:?}");
     }
+    // the plot's legends (they covered the LQR curves) cover no point and no line between points
+    legend_check::assert_legends_clear("fig12-tradeoff", &t.figure(&points));
     let csv = Tradeoff::csv(&points);
     assert_eq!(csv.lines().count(), points.len() + 1);
 }
