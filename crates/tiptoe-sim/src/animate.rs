@@ -281,7 +281,7 @@ impl Animation {
             .iter()
             .filter_map(|&(name, dashed)| {
                 traj.col(name).map(|c| TraceSignal {
-                    label: name.to_string(),
+                    label: crate::columns::display_name(name),
                     y: c.iter().step_by(stride).copied().collect(),
                     dashed,
                 })

@@ -93,6 +93,44 @@ pub fn describe(names: &[String], model: &Model) -> Vec<Column> {
         .collect()
 }
 
+/// The name figures give a trajectory column, one naming across all figures: the paper's symbols
+/// with their indices and the suffixes `c` (command) and `f` (filtered) written plainly after them,
+/// never with an underscore (`q2`, `y2c`, `y2f` for the column `qf`, `Y1`, `Tc`); Greek where the
+/// paper writes Greek (`tau2` is `τ2`, `tau_cmd2` is `τ2c`, the force commanded); time derivatives
+/// as dots over the symbol (`qd2` is `q̇2`, `Ld` `L̇`, `Ldd` `L̈`, `Lddd` `L⃛`; the PNGs draw the dots,
+/// [`crate::marks`]); a gain with its coordinate (`Gv` is `Gv(y2)`, `Gv_q2` is `Gv(q2)`). Any other
+/// column keeps its name.
+pub fn display_name(column: &str) -> String {
+    let index = |prefix: &str| {
+        column
+            .strip_prefix(prefix)
+            .filter(|r| !r.is_empty() && r.bytes().all(|b| b.is_ascii_digit()))
+    };
+    let fixed = match column {
+        "qf" => Some("y2f"),
+        "Ld" => Some("L\u{307}"),
+        "Ldd" => Some("L\u{308}"),
+        "Lddd" => Some("L\u{20db}"),
+        "Gv" => Some("Gv(y2)"),
+        "q1_bias_estimate" => Some("q1 bias estimate"),
+        _ => None,
+    };
+    if let Some(f) = fixed {
+        return f.to_string();
+    }
+    if let Some(i) = index("tau_cmd") {
+        format!("τ{i}c")
+    } else if let Some(i) = index("tau") {
+        format!("τ{i}")
+    } else if let Some(i) = index("qd") {
+        format!("q\u{307}{i}")
+    } else if let Some(j) = index("Gv_q") {
+        format!("Gv(q{j})")
+    } else {
+        column.to_string()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -20,9 +20,11 @@ use std::sync::OnceLock;
 const DOT_ABOVE: char = '\u{0307}';
 /// The combining diaeresis (two dots above).
 const DIAERESIS: char = '\u{0308}';
+/// The combining three dots above (a third derivative, L⃛).
+const THREE_DOTS: char = '\u{20DB}';
 
 fn is_mark(c: char) -> bool {
-    c == DOT_ABOVE || c == DIAERESIS
+    c == DOT_ABOVE || c == DIAERESIS || c == THREE_DOTS
 }
 
 /// The embedded font, for measuring glyphs as plotters draws them.
@@ -64,19 +66,15 @@ pub fn split_marks(text: &str, size: f64) -> (String, Vec<Dot>) {
             let r = (0.075 * size).max(1.0);
             let y = f64::from(top) - 0.12 * size - r;
             let cx = f64::from(left) + f64::from(width) / 2.0;
-            if c == DOT_ABOVE {
+            // centres of the dots about the glyph's middle, in dot radii
+            let offsets: &[f64] = match c {
+                DOT_ABOVE => &[0.0],
+                DIAERESIS => &[-1.4, 1.4],
+                _ => &[-2.6, 0.0, 2.6],
+            };
+            for o in offsets {
                 dots.push(Dot {
-                    centre: (cx, y),
-                    radius: r,
-                });
-            } else {
-                let gap = 1.4 * r;
-                dots.push(Dot {
-                    centre: (cx - gap, y),
-                    radius: r,
-                });
-                dots.push(Dot {
-                    centre: (cx + gap, y),
+                    centre: (cx + o * r, y),
                     radius: r,
                 });
             }

@@ -1552,7 +1552,10 @@ mod tests {
         let right = cols_of_q.end..160;
         assert_eq!(ink_rows("q\u{307}", right.clone()), ink_rows("q", right));
         // a diaeresis is two dots: twice the ink
-        let two = ink_rows("q\u{308}", cols_of_q);
+        let two = ink_rows("q\u{308}", cols_of_q.clone());
+        // three dots above (L⃛): more ink again
+        let three = ink_rows("q\u{20db}", cols_of_q);
+        assert!(above(&three) > above(&two));
         assert!(
             above(&two) > above(&with_dot),
             "{} vs {}",

@@ -344,19 +344,19 @@ pub fn trajectory_csv(r: &RunResult) -> String {
     w.into_string()
 }
 
-/// The plots of a scenario without `[[plot]]`: `NAME` with the commands and responses (y2c, y2f, y2 and
+/// The plots of a scenario without `[[plot]]`, each curve named by its signal
+/// ([`crate::columns::display_name`]): `NAME` with the commands and responses (y2c, y2f, y2 and
 /// each y3c, y3), the joint space (q1..qn) and the torques (τ2..τn, saturated stretches in pink), and
 /// `NAME-balance` with the balance quantities (L, Tc, Y1, Gv), each curve drawn for every variant.
 pub fn default_plot_specs(run: &SetRun) -> Vec<PlotSpec> {
     let n = run.set.variants.first().map_or(2, |v| v.robot.dof());
-    let series = |signal: String, label: String, style: Option<&str>, highlight: Option<String>| {
-        SeriesSpec {
-            signal,
-            label: Some(label),
-            variant: None,
-            style: style.map(String::from),
-            highlight,
-        }
+    // each curve named by its signal (crate::columns::display_name)
+    let series = |signal: String, style: Option<&str>, highlight: Option<String>| SeriesSpec {
+        signal,
+        label: None,
+        variant: None,
+        style: style.map(String::from),
+        highlight,
     };
     let panel = |title: &str, y_label: &str, series: Vec<SeriesSpec>| PanelSpec {
         title: Some(title.to_string()),
@@ -366,31 +366,19 @@ pub fn default_plot_specs(run: &SetRun) -> Vec<PlotSpec> {
         series,
     };
     let mut commands = vec![
-        series("y2c".into(), "y2c".into(), Some("dashed"), None),
-        series("qf".into(), "y2f".into(), Some("dotted"), None),
-        series("y2".into(), "y2".into(), None, None),
+        series("y2c".into(), Some("dashed"), None),
+        series("qf".into(), Some("dotted"), None),
+        series("y2".into(), None, None),
     ];
     for k in 3..=n {
-        commands.push(series(
-            format!("y{k}c"),
-            format!("y{k}c"),
-            Some("dashed"),
-            None,
-        ));
-        commands.push(series(format!("y{k}"), format!("y{k}"), None, None));
+        commands.push(series(format!("y{k}c"), Some("dashed"), None));
+        commands.push(series(format!("y{k}"), None, None));
     }
     let joints = (1..=n)
-        .map(|i| series(format!("q{i}"), format!("q{i}"), None, None))
+        .map(|i| series(format!("q{i}"), None, None))
         .collect();
     let torques = (2..=n)
-        .map(|i| {
-            series(
-                format!("tau{i}"),
-                format!("τ{i}"),
-                None,
-                Some(format!("sat{i}")),
-            )
-        })
+        .map(|i| series(format!("tau{i}"), None, Some(format!("sat{i}"))))
         .collect();
     let name = run.set.base.name.clone();
     let title = run.set.base.title.clone().unwrap_or_else(|| name.clone());
@@ -411,22 +399,18 @@ pub fn default_plot_specs(run: &SetRun) -> Vec<PlotSpec> {
                 panel(
                     "(a) angular momentum about the support",
                     "L (kg m²/s)",
-                    vec![series("L".into(), "L".into(), None, None)],
+                    vec![series("L".into(), None, None)],
                 ),
                 panel(
                     "(b) toppling time constant",
                     "Tc (s)",
-                    vec![series("Tc".into(), "Tc".into(), None, None)],
+                    vec![series("Tc".into(), None, None)],
                 ),
-                panel(
-                    "(c) Y1",
-                    "Y1",
-                    vec![series("Y1".into(), "Y1".into(), None, None)],
-                ),
+                panel("(c) Y1", "Y1", vec![series("Y1".into(), None, None)]),
                 panel(
                     "(d) velocity gain",
                     "Gv (m/rad)",
-                    vec![series("Gv".into(), "Gv".into(), None, None)],
+                    vec![series("Gv".into(), None, None)],
                 ),
             ],
         },
@@ -470,7 +454,10 @@ pub fn figures(run: &SetRun) -> Vec<(String, Figure)> {
                     let Some(y) = traj.col(&ss.signal) else {
                         continue;
                     };
-                    let base = ss.label.clone().unwrap_or_else(|| ss.signal.clone());
+                    let base = ss
+                        .label
+                        .clone()
+                        .unwrap_or_else(|| crate::columns::display_name(&ss.signal));
                     let label = if many && !v.label.is_empty() {
                         format!("{base} ({})", v.label)
                     } else {

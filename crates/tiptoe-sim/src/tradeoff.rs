@@ -427,7 +427,7 @@ impl Tradeoff {
             "settling time (s)",
         )
         .with_title("(a) settling time to 0.01 rad against the wrong-way excursion");
-        let mut bottom = Panel::new("peak torque |tau2| (N m)", "settling time (s)")
+        let mut bottom = Panel::new("peak torque |τ2| (N m)", "settling time (s)")
             .with_title("(b) settling time against the peak torque");
         for c in &self.spec.curve {
             let pts: Vec<&Point> = points
