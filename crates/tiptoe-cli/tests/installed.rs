@@ -3,7 +3,14 @@
 //! and files on disk still come first.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::sync::Mutex;
+
+/// Held while a test writes its copy of the binary and while one starts a process. The tests run in
+/// parallel threads: a process forked while another thread still has its copy open for writing
+/// inherits that descriptor until it execs, and executing the copy meanwhile fails with "Text file
+/// busy" (ETXTBSY). No fork while a copy is being written, no copy while a fork is under way.
+static SPAWN: Mutex<()> = Mutex::new(());
 
 /// A fresh folder with a copy of the binary in `bin/` and an empty working folder `work/`.
 fn installed(name: &str) -> (PathBuf, PathBuf) {
@@ -13,16 +20,25 @@ fn installed(name: &str) -> (PathBuf, PathBuf) {
     std::fs::create_dir_all(&bin).unwrap();
     std::fs::create_dir_all(&work).unwrap();
     let exe = bin.join("tiptoe");
+    let _guard = SPAWN.lock().unwrap_or_else(|e| e.into_inner());
     std::fs::copy(env!("CARGO_BIN_EXE_tiptoe"), &exe).unwrap();
     (exe, work)
 }
 
 fn tiptoe(exe: &Path, work: &Path, args: &[&str]) -> Output {
-    Command::new(exe)
-        .args(args)
-        .current_dir(work)
-        .output()
-        .expect("run the copied tiptoe")
+    let child = {
+        let _guard = SPAWN.lock().unwrap_or_else(|e| e.into_inner());
+        Command::new(exe)
+            .args(args)
+            .current_dir(work)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run the copied tiptoe")
+    };
+    child
+        .wait_with_output()
+        .expect("wait for the copied tiptoe")
 }
 
 fn ok(o: &Output) -> String {
