@@ -59,9 +59,20 @@ fn step_err(reason: impl Into<String>) -> Error {
 
 impl StepInfo {
     /// The characteristics of the sampled response `y` at times `t` (uniform or not) with final
-    /// value `final_value`. Errors: mismatched or empty samples, a zero or non-finite final value,
-    /// a response that never reaches 90% of it.
+    /// value `final_value`, the response starting from 0 at `t[0]`. Errors: mismatched or empty
+    /// samples, a zero or non-finite final value, a response that never reaches 90% of it.
     pub fn from_response(t: &[f64], y: &[f64], final_value: f64) -> Result<StepInfo> {
+        StepInfo::from_step(t, y, 0.0, final_value)
+    }
+
+    /// The characteristics of a step from `initial` to `final_value` (MATLAB's `stepinfo(y, t,
+    /// yfinal, yinit)`): python-control's rules applied to the change `y − initial`, whose final value
+    /// is `final_value − initial`; times are from `t[0]`, the step's instant. The rise and settling
+    /// levels, the overshoot, the undershoot and the peak are of the change (the peak is the largest
+    /// |y − initial|); the settling extremes and the steady-state value are values of `y`. With
+    /// `initial` 0 and `t[0]` 0 this is python-control's `step_info(y, t)`. Errors as
+    /// [`StepInfo::from_response`], for the change.
+    pub fn from_step(t: &[f64], y: &[f64], initial: f64, final_value: f64) -> Result<StepInfo> {
         if t.len() != y.len() || t.is_empty() {
             return Err(step_err(format!(
                 "step info from {} times and {} values: they must match and not be empty",
@@ -69,47 +80,54 @@ impl StepInfo {
                 y.len()
             )));
         }
-        if !(final_value.is_finite() && final_value != 0.0) {
+        let change = final_value - initial;
+        if !(change.is_finite() && change != 0.0) {
             return Err(step_err(format!(
-                "step info needs a finite nonzero final value, not {final_value}"
+                "step info needs a finite nonzero change, not {change} (from {initial} to \
+                 {final_value})"
             )));
         }
-        let sgn = final_value.signum();
-        let first_at = |level: f64| {
-            y.iter()
-                .position(|v| sgn * (v - level * final_value) >= 0.0)
-        };
+        // the change so far, and the time since the step
+        let d = |k: usize| y[k] - initial;
+        let since = |k: usize| t[k] - t[0];
+        let n = y.len();
+        let sgn = change.signum();
+        let first_at = |level: f64| (0..n).find(|&k| sgn * (d(k) - level * change) >= 0.0);
         let lower = first_at(RISE_TIME_LIMITS.0);
         let upper = first_at(RISE_TIME_LIMITS.1);
         let (Some(lower), Some(upper)) = (lower, upper) else {
             return Err(step_err(format!(
                 "the step response does not reach 90% of its final value {final_value} within \
                  {} s",
-                t[t.len() - 1]
+                since(n - 1)
             )));
         };
-        let outside = y
-            .iter()
-            .rposition(|v| (v / final_value - 1.0).abs() >= SETTLING_TIME_THRESHOLD);
+        let outside = (0..n)
+            .rev()
+            .find(|&k| (d(k) / change - 1.0).abs() >= SETTLING_TIME_THRESHOLD);
         let settled = outside.map_or(0, |k| k + 1);
-        let settling_time = t.get(settled).copied().unwrap_or(f64::NAN);
+        let settling_time = if settled < n {
+            since(settled)
+        } else {
+            f64::NAN
+        };
         let after = &y[upper..];
         let settling_min = after.iter().copied().fold(final_value, f64::min);
         let settling_max = after.iter().copied().fold(final_value, f64::max);
-        let y_os = y.iter().map(|v| sgn * v).fold(f64::NEG_INFINITY, f64::max);
-        let dy_os = y_os.abs() - final_value.abs();
+        let y_os = (0..n).map(|k| sgn * d(k)).fold(f64::NEG_INFINITY, f64::max);
+        let dy_os = y_os.abs() - change.abs();
         let overshoot = if dy_os > 0.0 {
-            (100.0 * dy_os / final_value).abs()
+            (100.0 * dy_os / change).abs()
         } else {
             0.0
         };
-        let us = argmin(y.iter().map(|v| sgn * v));
-        let undershoot = if sgn * y[us] < 0.0 {
-            -100.0 * y[us] / final_value
+        let us = argmin((0..n).map(|k| sgn * d(k)));
+        let undershoot = if sgn * d(us) < 0.0 {
+            -100.0 * d(us) / change
         } else {
             0.0
         };
-        let pk = argmax(y.iter().map(|v| v.abs()));
+        let pk = argmax((0..n).map(|k| d(k).abs()));
         Ok(StepInfo {
             rise_time: t[upper] - t[lower],
             settling_time,
@@ -117,11 +135,11 @@ impl StepInfo {
             settling_max,
             overshoot,
             undershoot,
-            peak: y[pk].abs(),
-            peak_time: t[pk],
+            peak: d(pk).abs(),
+            peak_time: since(pk),
             steady_state_value: final_value,
-            t_end: t[t.len() - 1],
-            samples: t.len() - 1,
+            t_end: t[n - 1],
+            samples: n - 1,
         })
     }
 
@@ -215,6 +233,41 @@ mod tests {
             (si_filt.rise_time - 0.05 * 9f64.ln()).abs() < 1e-3,
             "{si_filt:?}"
         );
+    }
+
+    #[test]
+    fn a_step_from_elsewhere_is_the_step_from_zero_moved() {
+        // an underdamped response from 0 to 1, then the same from y0 = 2 down to 1.5 starting at t = 3 s
+        let t: Vec<f64> = (0..=4000).map(|k| f64::from(k) * 1e-3).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| 1.0 - (-2.0 * t).exp() * ((5.0 * t).cos() + 0.4 * (5.0 * t).sin()))
+            .collect();
+        let (y0, change) = (2.0, -0.5);
+        let t2: Vec<f64> = t.iter().map(|x| x + 3.0).collect();
+        let y2: Vec<f64> = y.iter().map(|v| y0 + change * v).collect();
+        let a = StepInfo::from_response(&t, &y, y[y.len() - 1]).unwrap();
+        let b = StepInfo::from_step(&t2, &y2, y0, y2[y2.len() - 1]).unwrap();
+        // the same samples cross the same levels: times agree to the rounding of t + 3
+        for (x, z) in [
+            (a.rise_time, b.rise_time),
+            (a.settling_time, b.settling_time),
+            (a.peak_time, b.peak_time),
+        ] {
+            assert!((x - z).abs() < 1e-12, "{a:?}\n{b:?}");
+        }
+        // percentages and the peak of the change, to the rounding of y0 + change y
+        assert!(a.overshoot > 1.0);
+        assert!((a.overshoot - b.overshoot).abs() < 1e-9, "{a:?}\n{b:?}");
+        assert_eq!(b.undershoot, 0.0);
+        assert!((b.peak - 0.5 * a.peak).abs() < 1e-12);
+        // the settling extremes and the final value are values of y (the downward step's smallest
+        // value is its overshoot)
+        assert!((b.settling_min - (y0 + change * a.settling_max)).abs() < 1e-12);
+        assert!((b.settling_max - (y0 + change * a.settling_min)).abs() < 1e-12);
+        assert_eq!(b.steady_state_value, y2[y2.len() - 1]);
+        // no change: an error
+        assert!(StepInfo::from_step(&t2, &y2, 1.5, 1.5).is_err());
     }
 
     #[test]

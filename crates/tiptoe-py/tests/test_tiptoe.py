@@ -311,3 +311,30 @@ def test_the_example_runs_and_plots(root, tmp_path):
     sys.argv = ["flywheel_fig05.py", str(out)]
     runpy.run_path(str(root / "crates" / "tiptoe-py" / "examples" / "flywheel_fig05.py"), run_name="__main__")
     assert out.stat().st_size > 10_000
+
+
+def test_a_runs_step_info_is_python_controls_on_its_trajectory():
+    """metrics.json's step_info of a run is python-control's step_info of the response's change
+    y - y0 against the time since the step, on the trajectory's own samples."""
+    ct = pytest.importorskip("control")
+    run = tiptoe.simulate("scenarios/fig12-step-comparison.toml", as_frame=False)
+    checked = 0
+    for v in run.metrics["variants"]:
+        tr = run.variants[v["label"]]
+        for s in v["step_info"]:
+            t, y = tr["t"], tr[s["coordinate"]]
+            w = (t >= s["at"]) & (t < s["until"])
+            T, dy = t[w] - t[w][0], y[w] - s["from"]
+            theirs = ct.step_info(dy, T=T)
+            assert s["rise_time"] == pytest.approx(theirs["RiseTime"], rel=1e-12, abs=1e-12)
+            assert s["settling_time"] == pytest.approx(theirs["SettlingTime"], rel=1e-12, abs=1e-12)
+            assert s["overshoot"] == pytest.approx(theirs["Overshoot"], rel=1e-9, abs=1e-12)
+            assert s["undershoot"] == pytest.approx(theirs["Undershoot"], rel=1e-9, abs=1e-12)
+            assert s["peak"] == pytest.approx(theirs["Peak"], rel=1e-12)
+            assert s["peak_time"] == pytest.approx(theirs["PeakTime"], rel=1e-12, abs=1e-12)
+            # python-control's values of the change; ours of the coordinate itself
+            assert s["steady_state_value"] - s["from"] == pytest.approx(theirs["SteadyStateValue"], rel=1e-12)
+            assert s["settling_min"] - s["from"] == pytest.approx(theirs["SettlingMin"], rel=1e-12, abs=1e-12)
+            assert s["settling_max"] - s["from"] == pytest.approx(theirs["SettlingMax"], rel=1e-12, abs=1e-12)
+            checked += 1
+    assert checked >= 3, run.metrics["variants"]

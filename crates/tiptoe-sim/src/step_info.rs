@@ -4,7 +4,8 @@
 //! For a step of coordinate yK at time `at` from y0 to the commanded value, the response is yK(t) on
 //! [at, end), where `end` is the start of the command's next segment or the end of the run. As
 //! python-control does for data (`step_info(yout, T)`), the steady-state value is the response's last
-//! value in the window, and every quantity is measured on the change y − y0:
+//! value in the window, and every quantity is measured on the change y − y0, sample by sample (no
+//! interpolation between samples), by the one implementation of [`tiptoe_core::step_info`]:
 //!
 //! | field | python-control | meaning |
 //! |---|---|---|
@@ -58,70 +59,28 @@ pub struct StepInfo {
 }
 
 /// Step information of the response `y(t)` (samples `t`, `y`, from the step on) to a step from `y0`,
-/// in python-control's terms; `None` if there are fewer than two samples or the response ends where it
-/// began (no change to measure against).
+/// in python-control's terms: [`tiptoe_core::step_info::StepInfo::from_step`] with the response's last
+/// value as the final value, so exactly python-control's `step_info(y − y0, t − t[0])`. `None` if
+/// there are fewer than two samples or the response ends where it began (no change to measure
+/// against).
 pub fn step_info(t: &[f64], y: &[f64], y0: f64) -> Option<StepInfoValues> {
     let n = t.len().min(y.len());
     if n < 2 {
         return None;
     }
-    let t_start = t[0];
-    let yf = y[n - 1];
-    let change = yf - y0;
-    if !(change.is_finite() && change.abs() > 0.0) {
-        return None;
-    }
-    // progress from y0 (0) to yf (1)
-    let u = |k: usize| (y[k] - y0) / change;
-    let crossing = |level: f64| -> Option<f64> {
-        (0..n).find(|&k| u(k) >= level).map(|k| {
-            if k == 0 {
-                return t[0];
-            }
-            let (a, b) = (u(k - 1), u(k));
-            t[k - 1] + (t[k] - t[k - 1]) * (level - a) / (b - a)
-        })
-    };
-    let t10 = crossing(0.1);
-    let t90 = crossing(0.9);
-    let rise_time = match (t10, t90) {
-        (Some(a), Some(b)) => b - a,
-        _ => f64::NAN,
-    };
-    // settled from the first sample after the last one outside the 2 % band
-    let band = 0.02 * change.abs();
-    let settling_time = match (0..n).rev().find(|&k| (y[k] - yf).abs() > band) {
-        None => 0.0,
-        Some(k) if k + 1 < n => t[k + 1] - t_start,
-        Some(_) => f64::NAN,
-    };
-    let after_rise: Vec<f64> = match t90 {
-        Some(t90) => (0..n).filter(|&k| t[k] >= t90).map(|k| y[k]).collect(),
-        None => vec![],
-    };
-    let (settling_min, settling_max) = after_rise
-        .iter()
-        .fold((f64::NAN, f64::NAN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-    let (mut u_max, mut u_min) = (f64::NEG_INFINITY, f64::INFINITY);
-    let (mut peak, mut peak_k) = (0.0f64, 0usize);
-    for (k, &yk) in y.iter().enumerate().take(n) {
-        u_max = u_max.max(u(k));
-        u_min = u_min.min(u(k));
-        if (yk - y0).abs() > peak {
-            peak = (yk - y0).abs();
-            peak_k = k;
-        }
-    }
+    // the last value is the final one, so the response always reaches 90% of the change: the only
+    // error left is a change of zero (or not finite)
+    let s = tiptoe_core::step_info::StepInfo::from_step(&t[..n], &y[..n], y0, y[n - 1]).ok()?;
     Some(StepInfoValues {
-        rise_time,
-        settling_time,
-        settling_min,
-        settling_max,
-        overshoot: 100.0 * (u_max - 1.0).max(0.0),
-        undershoot: 100.0 * (-u_min).max(0.0),
-        peak,
-        peak_time: t[peak_k] - t_start,
-        steady_state_value: yf,
+        rise_time: s.rise_time,
+        settling_time: s.settling_time,
+        settling_min: s.settling_min,
+        settling_max: s.settling_max,
+        overshoot: s.overshoot,
+        undershoot: s.undershoot,
+        peak: s.peak,
+        peak_time: s.peak_time,
+        steady_state_value: s.steady_state_value,
     })
 }
 
