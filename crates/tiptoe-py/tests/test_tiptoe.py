@@ -317,7 +317,13 @@ def test_a_runs_step_info_is_python_controls_on_its_trajectory():
     """metrics.json's step_info of a run is python-control's step_info of the response's change
     y - y0 against the time since the step, on the trajectory's own samples."""
     ct = pytest.importorskip("control")
-    run = tiptoe.simulate("scenarios/fig12-step-comparison.toml", as_frame=False)
+    checked = 0
+    for scenario in ("scenarios/fig05-tracking.toml", "scenarios/fig12-step-comparison.toml"):
+        checked += same_step_info_as_python_controls(ct, tiptoe.simulate(scenario, as_frame=False))
+    assert checked >= 4  # fig05's three steps, fig12's two step-commanded controllers
+
+
+def same_step_info_as_python_controls(ct, run):
     checked = 0
     for v in run.metrics["variants"]:
         tr = run.variants[v["label"]]
@@ -337,4 +343,4 @@ def test_a_runs_step_info_is_python_controls_on_its_trajectory():
             assert s["settling_min"] - s["from"] == pytest.approx(theirs["SettlingMin"], rel=1e-12, abs=1e-12)
             assert s["settling_max"] - s["from"] == pytest.approx(theirs["SettlingMax"], rel=1e-12, abs=1e-12)
             checked += 1
-    assert checked >= 3, run.metrics["variants"]
+    return checked
