@@ -148,6 +148,14 @@ fn shares_dynamics<P: Plant, L: ControlLaw + ?Sized>(plant: &P, servo: &Servo<'_
         }
 }
 
+/// The plant's dynamics at x = (q, q̇) for the law to compute on, where it shares them.
+fn shared_at<'p, P: Plant>(plant: &'p mut P, share: bool, x: &[f64]) -> Option<&'p mut Workspace> {
+    let n = plant.dof();
+    share
+        .then(|| plant.shared_dynamics(&x[..n], &x[n..]))
+        .flatten()
+}
+
 /// The law's output at (t, x) for the actuators, on the plant's dynamics where it shares them.
 fn law_output<P: Plant, L: ControlLaw + ?Sized>(
     plant: &mut P,
@@ -156,11 +164,7 @@ fn law_output<P: Plant, L: ControlLaw + ?Sized>(
     t: f64,
     x: &[f64],
 ) -> Result<(), ControlFailure> {
-    let n = plant.dof();
-    match share
-        .then(|| plant.shared_dynamics(&x[..n], &x[n..]))
-        .flatten()
-    {
+    match shared_at(plant, share, x) {
         Some(ws) => servo.output_on(t, x, ws),
         None => servo.output(t, x),
     }
@@ -566,10 +570,7 @@ fn flush_rows<P: Plant, L: ControlLaw + ?Sized>(
         row.clear();
         row.push(t);
         row.extend_from_slice(x);
-        let ws = share
-            .then(|| plant.shared_dynamics(&x[..n], &x[n..]))
-            .flatten();
-        let log = servo.log_row(t, x, ws);
+        let log = servo.log_row(t, x, shared_at(plant, share, x));
         row.extend_from_slice(log.tau_applied);
         // the law's record goes between the applied torques and the law's signals
         let k = row.len();

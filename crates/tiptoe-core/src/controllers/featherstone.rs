@@ -520,6 +520,21 @@ impl Featherstone {
         self.check_sensed(s)
     }
 
+    /// `output` (and `output_on`, on the caller's dynamics at `s` when `given`): steps 1-8.
+    fn output_given(
+        &mut self,
+        s: &Sensed,
+        given: Option<&mut Workspace>,
+        tau: &mut [f64],
+        signals: &mut [f64],
+    ) -> Result<(), ControlFailure> {
+        self.check_output(s, tau, signals)?;
+        self.reference(s.t)?;
+        let sig = self.control(s, given, tau)?;
+        sig.write(signals);
+        Ok(())
+    }
+
     /// Step 1 for `output`: [`Featherstone::check_inputs`] and the length of `signals`.
     fn check_output(&self, s: &Sensed, tau: &[f64], signals: &[f64]) -> Result<(), ControlFailure> {
         self.check_inputs(s, tau)?;
@@ -817,11 +832,7 @@ impl ControlLaw for Featherstone {
         tau: &mut [f64],
         signals: &mut [f64],
     ) -> Result<(), ControlFailure> {
-        self.check_output(s, tau, signals)?;
-        self.reference(s.t)?;
-        let sig = self.control(s, None, tau)?;
-        sig.write(signals);
-        Ok(())
+        self.output_given(s, None, tau, signals)
     }
 
     fn dynamics_model(&self) -> Option<&Model> {
@@ -841,13 +852,9 @@ impl ControlLaw for Featherstone {
         {
             return self.output(s, tau, signals);
         }
-        self.check_output(s, tau, signals)?;
-        self.reference(s.t)?;
         // h_and_c leaves everything momentum_rows does, on either torque path (the composite forces
         // too): the caller's workspace stands in for the law's own
-        let sig = self.control(s, Some(ws), tau)?;
-        sig.write(signals);
-        Ok(())
+        self.output_given(s, Some(ws), tau, signals)
     }
 
     fn update(&mut self, s: &Sensed, dt: f64) -> Result<(), ControlFailure> {
@@ -876,10 +883,10 @@ impl ControlLaw for Featherstone {
             .map(|k| schedule.start_of(k))
             .find(|&a| a > t);
         let breakpoint = super::common::next_breakpoint_after(self.plan.commands(), t);
-        match (redefinition, breakpoint) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        }
+        redefinition
+            .into_iter()
+            .chain(breakpoint)
+            .min_by(f64::total_cmp)
     }
 
     fn cross_event(&mut self, t: f64) -> Result<(), ControlFailure> {
