@@ -132,6 +132,29 @@ pub fn check_set(set: &ScenarioSet) -> Result<(), ScenarioError> {
         }
     }
 
+    // sizes on paper and formats, before anything is drawn: the figure each would be, on paper
+    for (k, p) in base.plot.iter().enumerate() {
+        let key = |field: &str| format!("plot[{k}] ({:?}).{field}", p.name);
+        let panels = vec![crate::plot::Panel::new("", ""); p.panel.len()];
+        crate::plot::Figure::new("", panels)
+            .on_paper(&p.paper())
+            .and_then(|_| crate::plot::Formats::parse(p.formats.as_deref()))
+            .map_err(|e| paper_err(e, &key))
+            .map_err(|(key, reason)| err(key, reason))?;
+    }
+    for (k, sp) in base.snapshots.iter().enumerate() {
+        let key = |field: &str| format!("snapshots[{k}] ({:?}).{field}", sp.name);
+        // the largest strip of this many frames
+        let (width, height) = crate::filmstrip::largest_size(sp.times.len());
+        let mut strip = crate::plot::Figure::new("", vec![crate::plot::Panel::new("", "")]);
+        (strip.width, strip.height) = (width, height);
+        strip
+            .on_paper(&sp.paper())
+            .and_then(|_| crate::plot::Formats::parse(sp.formats.as_deref()))
+            .map_err(|e| paper_err(e, &key))
+            .map_err(|(key, reason)| err(key, reason))?;
+    }
+
     // animations: NAME.gif and NAME.html each (no other output has those extensions)
     let mut anims: HashMap<&str, usize> = HashMap::new();
     for (k, a) in base.animation.iter().enumerate() {
@@ -232,6 +255,14 @@ pub fn check_set(set: &ScenarioSet) -> Result<(), ScenarioError> {
         }
     }
     check_user_metrics(set, &columns, &labels).map_err(|(key, reason)| err(key, reason))
+}
+
+/// A figure's size or formats error as (key, reason), the key under the figure's (`key(field)`).
+fn paper_err(e: crate::plot::PlotError, key: &dyn Fn(&str) -> String) -> (String, String) {
+    match e {
+        crate::plot::PlotError::Paper { key: field, reason } => (key(field), reason),
+        other => (key("panel"), other.to_string()),
+    }
 }
 
 /// The `[[metric]]` tables: unique non-empty names, known variants and columns, a window in order, a

@@ -112,6 +112,15 @@ fn pose_series(p: &Pose, dx: f64) -> [Series; 3] {
     ]
 }
 
+/// The largest size (pixels, at [`crate::plot::BASE_DPI`]) a strip of `frames` frames may have,
+/// whatever the robot: as wide as its slots need, and as tall as a strip may be.
+pub fn largest_size(frames: usize) -> (u32, u32) {
+    let n = frames.max(1) as f64;
+    let width = f64::from(STRIP_WIDTH).max(n * SLOT_MIN_PX + MARGIN_H_PX + 160.0);
+    let height = (MAX_HEIGHT + MARGIN_V_PX + TITLE_PX).ceil();
+    (width.round() as u32, height as u32)
+}
+
 /// The film strip of `frames` (each a time in s and the robot's pose then), titled `title`.
 pub fn film_strip(title: &str, frames: &[(f64, Pose)]) -> Figure {
     let n = frames.len().max(1);

@@ -28,6 +28,20 @@
 //! is downloaded at run time. SVG output names the family `sans-serif` and leaves the text as
 //! text, so a viewer uses its own sans-serif face.
 //!
+//! # Size on paper
+//!
+//! The pixel sizes of this module (fonts, lines, margins) are given at [`BASE_DPI`] = 100 pixels
+//! per inch: the default figure is 900 pixels wide, 9 in at 100 dpi, its lines 2 pixels (1.44 pt)
+//! wide, its fonts sized as plotters sizes them, from ascent to descent: 14 pixels for tick labels
+//! and legends, 15 for axis descriptions, 16 for captions and 20 for the title, which with DejaVu
+//! Sans's em of 1/1.164 of that are 8.7, 9.3, 9.9 and 12.4 pt. A figure sized with
+//! [`Figure::on_paper`] (width and height in inches, and a resolution in dpi) is drawn with every
+//! one of them multiplied by `dpi / BASE_DPI`, so that it has the same look on paper at any
+//! resolution: at 300 dpi the text is three times as many pixels tall and keeps its size in points.
+//! Such a figure's PNG records its resolution (a `pHYs` chunk, in pixels per metre) and its SVG its
+//! size in inches (`width="7in"`, with the `viewBox` in pixels); a figure not sized on paper is
+//! written exactly as before, without either.
+//!
 //! # Robustness
 //!
 //! NaN and infinite values break a curve; empty series, constant data and degenerate ranges are
@@ -61,7 +75,14 @@ const TITLE_HEIGHT: u32 = 34;
 /// Fraction of the data's extent added above and below an automatic y range.
 const Y_MARGIN: f64 = 0.06;
 
-/// Sizes of the text, in pixels.
+/// The resolution at which the pixel sizes of this module are given (pixels per inch): a figure at
+/// `dpi` draws each of them `dpi / BASE_DPI` times as large.
+pub const BASE_DPI: f64 = 100.0;
+/// The least resolution a figure may have on paper (pixels per inch): at 50 dpi its tick labels are
+/// 7 pixels tall and its lines one pixel wide.
+pub const MIN_DPI: f64 = 50.0;
+
+/// Sizes of the text, in pixels at [`BASE_DPI`].
 const TITLE_FONT: u32 = 20;
 const CAPTION_FONT: u32 = 16;
 const TICK_FONT: u32 = 14;
@@ -73,7 +94,7 @@ const X_TICKS: usize = 10;
 /// See [`X_TICKS`].
 const Y_TICKS: usize = 6;
 
-/// Line widths, in pixels.
+/// Line widths, in pixels at [`BASE_DPI`].
 const LINE_WIDTH: u32 = 2;
 const HIGHLIGHT_WIDTH: u32 = 9;
 
@@ -99,14 +120,21 @@ pub struct Figure {
     pub title: String,
     /// Panels from top to bottom.
     pub panels: Vec<Panel>,
-    /// Width in pixels (PNG) or user units (SVG).
+    /// Width in pixels (PNG) or user units (SVG's `viewBox`).
     pub width: u32,
     /// Height in pixels, shared equally by the panels after the title.
     pub height: u32,
+    /// Resolution on paper (pixels per inch), if the figure is sized on paper ([`Figure::on_paper`]):
+    /// its text, lines and margins are drawn `dpi / BASE_DPI` times their size at [`BASE_DPI`], its
+    /// PNG records the resolution and its SVG its size in inches. `None`: drawn at [`BASE_DPI`],
+    /// with no physical size in the files.
+    #[serde(default)]
+    pub dpi: Option<f64>,
 }
 
 impl Figure {
-    /// A figure 900 pixels wide with 260 pixels per panel.
+    /// A figure 900 pixels wide with 260 pixels per panel (9 in by 0.34 in + 2.6 in per panel at
+    /// [`BASE_DPI`]).
     pub fn new(title: impl Into<String>, panels: Vec<Panel>) -> Self {
         let rows = u32::try_from(panels.len().max(1)).unwrap_or(1).min(60);
         Self {
@@ -114,7 +142,143 @@ impl Figure {
             panels,
             width: 900,
             height: TITLE_HEIGHT + 260 * rows,
+            dpi: None,
         }
+    }
+
+    /// The figure sized on paper: `paper`'s width and height (each by default the figure's own
+    /// pixels at [`BASE_DPI`]) at its resolution (default [`BASE_DPI`]), in pixels rounded to the
+    /// nearest. Nothing asked for (all `None`): the figure unchanged. An error names the key of
+    /// [`PaperSize`] at fault: a resolution that is not a number of at least [`MIN_DPI`], a side
+    /// that is not a positive number, too small for the axes (2 in across, 0.9 in of height per
+    /// panel) or more than `MAX_SIDE` = 16384 pixels.
+    pub fn on_paper(self, paper: &PaperSize) -> Result<Self, PlotError> {
+        if *paper == PaperSize::default() {
+            return Ok(self);
+        }
+        let bad = |key: &'static str, reason: String| PlotError::Paper { key, reason };
+        let dpi = paper.dpi.unwrap_or(BASE_DPI);
+        if !(dpi.is_finite() && dpi >= MIN_DPI) {
+            return Err(bad(
+                "dpi",
+                format!("must be a resolution of at least {MIN_DPI} pixels per inch, got {dpi}"),
+            ));
+        }
+        let rows = self.panels.len().max(1) as f64;
+        let sides = [
+            (
+                "width_in",
+                paper.width_in,
+                self.width,
+                f64::from(MIN_WIDTH) / BASE_DPI,
+                "across (room for the axes and their labels)".to_string(),
+            ),
+            (
+                "height_in",
+                paper.height_in,
+                self.height,
+                rows * f64::from(MIN_PANEL_HEIGHT) / BASE_DPI,
+                format!("for {rows} panel(s), 0.9 in each"),
+            ),
+        ];
+        let mut px = [0u32; 2];
+        for (k, (key, given, own, least, why)) in sides.into_iter().enumerate() {
+            let inches = given.unwrap_or(f64::from(own) / BASE_DPI);
+            if !(inches.is_finite() && inches > 0.0) {
+                return Err(bad(
+                    key,
+                    format!("must be a positive length in inches, got {inches}"),
+                ));
+            }
+            if inches < least - 1e-9 {
+                return Err(bad(
+                    key,
+                    format!("{inches} in is too small: at least {least} in {why}"),
+                ));
+            }
+            let pixels = (inches * dpi).round();
+            if pixels > f64::from(MAX_SIDE) {
+                let key = if given.is_some() { key } else { "dpi" };
+                return Err(bad(
+                    key,
+                    format!(
+                        "{inches} in at {dpi} dpi is {pixels} pixels; at most {MAX_SIDE} are allowed"
+                    ),
+                ));
+            }
+            px[k] = pixels as u32;
+        }
+        Ok(Self {
+            width: px[0],
+            height: px[1],
+            dpi: Some(dpi),
+            ..self
+        })
+    }
+}
+
+/// A figure's size on paper, as a scenario's `[[plot]]` asks for it: each key optional (see
+/// [`Figure::on_paper`]). A two-column paper's text is about 7 in wide, one column about 3.4 in.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PaperSize {
+    /// Width (in); default the figure's pixels at [`BASE_DPI`] (9 in for [`Figure::new`]).
+    pub width_in: Option<f64>,
+    /// Height of the whole figure, title included (in); default the figure's pixels at
+    /// [`BASE_DPI`] (0.34 in + 2.6 in per panel for [`Figure::new`]).
+    pub height_in: Option<f64>,
+    /// Resolution (pixels per inch); default [`BASE_DPI`].
+    pub dpi: Option<f64>,
+}
+
+/// Which files a figure is written as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Formats {
+    /// `NAME.png`.
+    pub png: bool,
+    /// `NAME.svg`.
+    pub svg: bool,
+}
+
+impl Default for Formats {
+    /// Both.
+    fn default() -> Self {
+        Self {
+            png: true,
+            svg: true,
+        }
+    }
+}
+
+impl Formats {
+    /// The names a `formats` list may hold.
+    pub const NAMES: [&'static str; 2] = ["png", "svg"];
+
+    /// The formats of a list such as `["png", "svg"]` (`None`: both). An error (the key
+    /// `formats`) for an unknown name or an empty list.
+    pub fn parse(list: Option<&[String]>) -> Result<Self, PlotError> {
+        let Some(list) = list else {
+            return Ok(Self::default());
+        };
+        let bad = |reason: String| PlotError::Paper {
+            key: "formats",
+            reason,
+        };
+        if let Some(f) = list.iter().find(|f| !Self::NAMES.contains(&f.as_str())) {
+            return Err(bad(format!(
+                "unknown format {f:?}: use \"png\" and/or \"svg\" (no PDF: convert the SVG, e.g. \
+                 `rsvg-convert -f pdf -o NAME.pdf NAME.svg`)"
+            )));
+        }
+        if list.is_empty() {
+            return Err(bad(
+                "is empty, so the figure would not be written: give \"png\", \"svg\" or both"
+                    .into(),
+            ));
+        }
+        Ok(Self {
+            png: list.iter().any(|f| f == "png"),
+            svg: list.iter().any(|f| f == "svg"),
+        })
     }
 }
 
@@ -348,6 +512,15 @@ pub enum PlotError {
         /// Number of points.
         points: usize,
     },
+    /// A size on paper or a list of formats that cannot be drawn; `key` is the [`PaperSize`] field
+    /// (`width_in`, `height_in`, `dpi`) or `formats`.
+    #[error("`{key}`: {reason}")]
+    Paper {
+        /// The key at fault.
+        key: &'static str,
+        /// Why, with the value.
+        reason: String,
+    },
     /// The embedded font could not be loaded.
     #[error("the embedded DejaVu Sans font could not be registered")]
     Font,
@@ -382,13 +555,24 @@ pub fn register_font() -> Result<(), PlotError> {
 /// Renders `fig` to a PNG file and an SVG file, each written whole or not at all (to a temporary
 /// name in the same directory, then renamed into place).
 pub fn render(fig: &Figure, png: &Path, svg: &Path) -> Result<(), PlotError> {
+    render_to(fig, Some(png), Some(svg))
+}
+
+/// Renders `fig` to the files given (a PNG, an SVG, or both), each written whole or not at all;
+/// the figure is checked before either is touched.
+pub fn render_to(fig: &Figure, png: Option<&Path>, svg: Option<&Path>) -> Result<(), PlotError> {
     let layout = Layout::new(fig)?;
-    let text = svg_string_with(fig, &layout)?;
-    png_with(fig, &layout, png)?;
-    output::write_atomic(svg, text.as_bytes()).map_err(|source| PlotError::Io {
-        path: svg.to_path_buf(),
-        source,
-    })
+    let text = svg.map(|_| svg_string_with(fig, &layout)).transpose()?;
+    if let Some(png) = png {
+        png_with(fig, &layout, png)?;
+    }
+    if let (Some(svg), Some(text)) = (svg, text) {
+        output::write_atomic(svg, text.as_bytes()).map_err(|source| PlotError::Io {
+            path: svg.to_path_buf(),
+            source,
+        })?;
+    }
+    Ok(())
 }
 
 /// Renders `fig` to a PNG file, written whole or not at all.
@@ -411,7 +595,78 @@ fn svg_string_with(fig: &Figure, layout: &Layout) -> Result<String, PlotError> {
         draw_figure(&root, fig, layout)?;
         root.present().map_err(draw_err)?;
     }
-    Ok(text)
+    match fig.dpi {
+        Some(dpi) => svg_in_inches(&text, fig.width, fig.height, dpi),
+        None => Ok(text),
+    }
+}
+
+/// A length of `pixels` at `dpi` in inches, as an SVG length: `7in`, `2.9467in` (to 1/10000 in,
+/// a thirtieth of a pixel at 300 dpi).
+fn inches(pixels: u32, dpi: f64) -> String {
+    let s = format!("{:.4}", f64::from(pixels) / dpi);
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    format!("{s}in")
+}
+
+/// The SVG text with its outer width and height in inches; the `viewBox` stays in pixels, so the
+/// drawing's coordinates are the PNG's.
+fn svg_in_inches(text: &str, width: u32, height: u32, dpi: f64) -> Result<String, PlotError> {
+    let pixels = format!("<svg width=\"{width}\" height=\"{height}\" ");
+    if !text.starts_with(&pixels) {
+        return Err(PlotError::Draw(format!(
+            "the SVG does not start with {pixels:?}, so its size cannot be given in inches"
+        )));
+    }
+    let physical = format!(
+        "<svg width=\"{}\" height=\"{}\" ",
+        inches(width, dpi),
+        inches(height, dpi)
+    );
+    Ok(format!("{physical}{}", &text[pixels.len()..]))
+}
+
+/// CRC-32 of PNG chunks (ISO 3309, polynomial 0xEDB88320, reflected), over `bytes`.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = 0xFFFF_FFFFu32;
+    for &b in bytes {
+        c ^= u32::from(b);
+        for _ in 0..8 {
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+/// The PNG `png` with a `pHYs` chunk (the resolution: `dpi / 0.0254` pixels per metre, rounded,
+/// the same across and up, unit 1 = the metre) after its `IHDR` chunk, where the PNG specification
+/// puts it (before the image data).
+fn png_with_resolution(png: &[u8], dpi: f64) -> Result<Vec<u8>, PlotError> {
+    // signature (8 bytes), then IHDR: length 13, type, 13 bytes of data, CRC
+    const IHDR_END: usize = 8 + 4 + 4 + 13 + 4;
+    if png.len() < IHDR_END || &png[12..16] != b"IHDR" {
+        return Err(PlotError::Draw(
+            "the encoded PNG does not start with its IHDR chunk".into(),
+        ));
+    }
+    let per_metre = (dpi / 0.0254).round() as u32;
+    let mut chunk = Vec::with_capacity(21);
+    chunk.extend_from_slice(&9u32.to_be_bytes());
+    chunk.extend_from_slice(b"pHYs");
+    chunk.extend_from_slice(&per_metre.to_be_bytes());
+    chunk.extend_from_slice(&per_metre.to_be_bytes());
+    chunk.push(1);
+    let crc = crc32(&chunk[4..]);
+    chunk.extend_from_slice(&crc.to_be_bytes());
+    let mut out = Vec::with_capacity(png.len() + chunk.len());
+    out.extend_from_slice(&png[..IHDR_END]);
+    out.extend_from_slice(&chunk);
+    out.extend_from_slice(&png[IHDR_END..]);
+    Ok(out)
 }
 
 fn png_with(fig: &Figure, layout: &Layout, png: &Path) -> Result<(), PlotError> {
@@ -427,6 +682,15 @@ fn png_with(fig: &Figure, layout: &Layout, png: &Path) -> Result<(), PlotError> 
         let root = backend.into_drawing_area();
         draw_figure(&root, fig, layout).and_then(|()| root.present().map_err(draw_err))
     };
+    // a figure on paper records its resolution: the encoded file again, with a pHYs chunk
+    let drawn = drawn.and_then(|()| match fig.dpi {
+        None => Ok(()),
+        Some(dpi) => {
+            let bytes = std::fs::read(&tmp).map_err(io_err)?;
+            let bytes = png_with_resolution(&bytes, dpi)?;
+            std::fs::write(&tmp, bytes).map_err(io_err)
+        }
+    });
     match drawn {
         Ok(()) => output::persist(&tmp, png).map_err(io_err),
         Err(e) => {
@@ -483,8 +747,39 @@ fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
     PlotError::Draw(e.to_string())
 }
 
-/// The validated figure: each panel's ranges and whether it shows its x description.
+/// The factor from this module's pixel sizes (at [`BASE_DPI`]) to a figure's pixels:
+/// `dpi / BASE_DPI`, 1 for a figure not sized on paper.
+#[derive(Debug, Clone, Copy)]
+struct Scale(f64);
+
+impl Scale {
+    fn of(fig: &Figure) -> Self {
+        Scale(fig.dpi.map_or(1.0, |dpi| dpi / BASE_DPI))
+    }
+
+    /// `base` pixels at [`BASE_DPI`] in the figure's pixels, rounded, and at least 1 if `base` is.
+    fn px(self, base: u32) -> u32 {
+        if base == 0 {
+            0
+        } else {
+            ((f64::from(base) * self.0).round() as u32).max(1)
+        }
+    }
+
+    /// `base` pixels at [`BASE_DPI`] in the figure's pixels, unrounded.
+    fn len(self, base: f64) -> f64 {
+        base * self.0
+    }
+
+    /// A font of `base` pixels at [`BASE_DPI`], in the figure's pixels.
+    fn font(self, base: u32) -> (&'static str, f64) {
+        (FONT_FAMILY, f64::from(base) * self.0)
+    }
+}
+
+/// The validated figure: its scale, each panel's ranges and whether it shows its x description.
 struct Layout {
+    s: Scale,
     panels: Vec<PanelLayout>,
 }
 
@@ -498,8 +793,20 @@ impl Layout {
     fn new(fig: &Figure) -> Result<Self, PlotError> {
         let n = fig.panels.len();
         let rows = u32::try_from(n.max(1)).unwrap_or(u32::MAX);
-        let needed = MIN_PANEL_HEIGHT.saturating_mul(rows);
-        if fig.width < MIN_WIDTH
+        if let Some(dpi) = fig.dpi {
+            if !(dpi.is_finite() && dpi >= MIN_DPI) {
+                return Err(PlotError::Paper {
+                    key: "dpi",
+                    reason: format!(
+                        "must be a resolution of at least {MIN_DPI} pixels per inch, got {dpi}"
+                    ),
+                });
+            }
+        }
+        let s = Scale::of(fig);
+        // the least sizes are at BASE_DPI, so in the figure's pixels they scale with it
+        let needed = s.px(MIN_PANEL_HEIGHT).saturating_mul(rows);
+        if fig.width < s.px(MIN_WIDTH)
             || fig.width > MAX_SIDE
             || fig.height > MAX_SIDE
             || fig.height < needed
@@ -566,7 +873,7 @@ impl Layout {
                 }
             })
             .collect();
-        let mut layout = Layout { panels };
+        let mut layout = Layout { s, panels };
         // Only the lowest of a run of panels sharing one axis carries its description.
         for i in 0..n.saturating_sub(1) {
             let same = fig.panels[i].x_label == fig.panels[i + 1].x_label
@@ -794,27 +1101,30 @@ fn labelled(panel: &Panel) -> impl Iterator<Item = (usize, &Series)> {
 fn legend_size<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
+    sc: Scale,
 ) -> Option<(f64, f64)> {
     use plotters::style::IntoTextStyle as _;
-    let style = (FONT_FAMILY, LEGEND_FONT).into_text_style(area);
+    let font = sc.font(LEGEND_FONT);
+    let style = font.into_text_style(area);
     let (mut n, mut text_w) = (0usize, 0f64);
     for (_, s) in labelled(panel) {
         n += 1;
-        let w = area.estimate_text_size(&s.label, &style).map_or(
-            s.label.chars().count() as f64 * 0.6 * f64::from(LEGEND_FONT),
-            |(w, _)| f64::from(w),
-        );
+        let w = area
+            .estimate_text_size(&s.label, &style)
+            .map_or(s.label.chars().count() as f64 * 0.6 * font.1, |(w, _)| {
+                f64::from(w)
+            });
         text_w = text_w.max(w);
     }
     (n > 0).then_some((
-        2.0 * LEGEND_PAD + LEGEND_SAMPLE + LEGEND_GAP + text_w,
-        2.0 * LEGEND_PAD + n as f64 * LEGEND_ROW,
+        sc.len(2.0 * LEGEND_PAD + LEGEND_SAMPLE + LEGEND_GAP) + text_w,
+        sc.len(2.0 * LEGEND_PAD + n as f64 * LEGEND_ROW),
     ))
 }
 
 /// How many pieces of the panel's drawing (segments of curves, highlights, markers, lone points) a
 /// box (left, top, right, bottom; pixels) touches, with the plot mapped as `at` maps it.
-fn drawing_under(panel: &Panel, at: &LegendPlacement, rect: [f64; 4]) -> usize {
+fn drawing_under(panel: &Panel, at: &LegendPlacement, rect: [f64; 4], sc: Scale) -> usize {
     let mut hits = 0;
     let touches = |a: (f64, f64), b: (f64, f64), slack: f64| {
         let (pa, pb) = (at.pixel(a.0, a.1), at.pixel(b.0, b.1));
@@ -826,11 +1136,11 @@ fn drawing_under(panel: &Panel, at: &LegendPlacement, rect: [f64; 4]) -> usize {
         )
         .is_some()
     };
-    let line_slack = f64::from(LINE_WIDTH) + 2.0;
+    let line_slack = sc.len(f64::from(LINE_WIDTH) + 2.0);
     for s in &panel.series {
         for line in polylines(s, |_| true, at.x, at.y) {
             if line.len() == 1 {
-                hits += usize::from(touches(line[0], line[0], line_slack + 1.0));
+                hits += usize::from(touches(line[0], line[0], line_slack + sc.len(1.0)));
             }
             hits += line
                 .windows(2)
@@ -839,7 +1149,7 @@ fn drawing_under(panel: &Panel, at: &LegendPlacement, rect: [f64; 4]) -> usize {
         }
         if let Some(mask) = &s.highlight {
             let flagged = |i: usize| mask.get(i).copied().unwrap_or(false);
-            let slack = f64::from(HIGHLIGHT_WIDTH) / 2.0 + 1.0;
+            let slack = sc.len(f64::from(HIGHLIGHT_WIDTH) / 2.0 + 1.0);
             for line in polylines(s, flagged, at.x, at.y) {
                 hits += line
                     .windows(2)
@@ -849,7 +1159,7 @@ fn drawing_under(panel: &Panel, at: &LegendPlacement, rect: [f64; 4]) -> usize {
             }
         }
         if s.markers {
-            let r = f64::from(LINE_WIDTH) + 3.0;
+            let r = sc.len(f64::from(LINE_WIDTH) + 3.0);
             hits += finite_points(s).filter(|&p| touches(p, p, r)).count();
         }
     }
@@ -860,11 +1170,12 @@ fn drawing_under(panel: &Panel, at: &LegendPlacement, rect: [f64; 4]) -> usize {
 fn panel_areas<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &Figure,
+    sc: Scale,
 ) -> Vec<DrawingArea<DB, Shift>> {
     let body = if fig.title.is_empty() {
         root.clone()
     } else {
-        root.split_vertically(TITLE_HEIGHT).1
+        root.split_vertically(sc.px(TITLE_HEIGHT)).1
     };
     if fig.panels.is_empty() {
         return Vec::new();
@@ -885,21 +1196,22 @@ fn place_legends(
     layout: &Layout,
 ) -> Result<(Vec<Option<LegendPlacement>>, u32), PlotError> {
     register_font()?;
+    let sc = layout.s;
     // per panel: the plot's mapping and the legend's size (pixels)
     type Measured = Vec<Option<(LegendPlacement, (f64, f64))>>;
     let measure = |right: u32| -> Result<Measured, PlotError> {
         let root = Measure(fig.width, fig.height).into_drawing_area();
-        let areas = panel_areas(&root, fig);
+        let areas = panel_areas(&root, fig, sc);
         let mut out = Vec::new();
         for ((panel, pl), area) in fig.panels.iter().zip(&layout.panels).zip(&areas) {
-            let size = match (&panel.drawing, legend_size(area, panel)) {
+            let size = match (&panel.drawing, legend_size(area, panel, sc)) {
                 (None, Some(size)) => size,
                 _ => {
                     out.push(None);
                     continue;
                 }
             };
-            let chart = build_chart(area, panel, pl, right)?;
+            let chart = build_chart(area, panel, pl, right, sc)?;
             let (xr, yr) = chart.plotting_area().get_pixel_range();
             let plot = [
                 f64::from(xr.start),
@@ -927,7 +1239,7 @@ fn place_legends(
             continue;
         };
         let [l, t, r, b] = at.plot;
-        let g = LEGEND_GAP;
+        let g = sc.len(LEGEND_GAP);
         let (xl, xr, xm) = (l + g, r - g - w, 0.5 * (l + r - w));
         let (yt, yb, ym) = (t + g, b - g - h, 0.5 * (t + b - h));
         let fits = w + 2.0 * g <= r - l && h + 2.0 * g <= b - t;
@@ -944,7 +1256,7 @@ fn place_legends(
         let free = corners
             .iter()
             .map(|&(x, y)| [x, y, x + w, y + h])
-            .find(|&rect| fits && drawing_under(panel, at, rect) == 0);
+            .find(|&rect| fits && drawing_under(panel, at, rect, sc) == 0);
         match free {
             Some(rect) => placements.push(Some(LegendPlacement {
                 legend: rect,
@@ -964,13 +1276,13 @@ fn place_legends(
         .flatten()
         .map(|(_, (w, _))| *w)
         .fold(0.0, f64::max);
-    let column = (widest + 2.0 * LEGEND_GAP).ceil() as u32;
+    let column = (widest + sc.len(2.0 * LEGEND_GAP)).ceil() as u32;
     let outside = measure(column)?;
     let placements = outside
         .into_iter()
         .map(|m| {
             m.map(|(at, (w, h))| {
-                let (x, y) = (at.plot[2] + LEGEND_GAP, at.plot[1]);
+                let (x, y) = (at.plot[2] + sc.len(LEGEND_GAP), at.plot[1]);
                 LegendPlacement {
                     legend: [x, y, x + w, y + h],
                     outside: true,
@@ -995,6 +1307,7 @@ fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
     at: &LegendPlacement,
+    sc: Scale,
 ) -> Result<(), PlotError> {
     use plotters::style::text_anchor::{HPos, Pos, VPos};
     use plotters::style::IntoFont as _;
@@ -1008,35 +1321,39 @@ fn draw_legend<DB: DrawingBackend>(
     .map_err(draw_err)?;
     area.draw(&Rectangle::new(
         [px(l, t), px(r, b)],
-        ShapeStyle::from(RGBColor(150, 150, 150)).stroke_width(1),
+        ShapeStyle::from(RGBColor(150, 150, 150)).stroke_width(sc.px(1)),
     ))
     .map_err(draw_err)?;
-    let text = (FONT_FAMILY, LEGEND_FONT)
+    let text = sc
+        .font(LEGEND_FONT)
         .into_font()
         .color(&RGBColor(0, 0, 0))
         .pos(Pos::new(HPos::Left, VPos::Center));
     for (row, (index, s)) in labelled(panel).enumerate() {
-        let y = t + LEGEND_PAD + (row as f64 + 0.5) * LEGEND_ROW;
-        let x = l + LEGEND_PAD;
-        let style = ShapeStyle::from(rgb(s.color, index)).stroke_width(LINE_WIDTH);
+        let y = t + sc.len(LEGEND_PAD + (row as f64 + 0.5) * LEGEND_ROW);
+        let x = l + sc.len(LEGEND_PAD);
+        let style = ShapeStyle::from(rgb(s.color, index)).stroke_width(sc.px(LINE_WIDTH));
         for (a, c) in legend_pieces(s.style) {
             area.draw(&PathElement::new(
-                vec![px(x + f64::from(a), y), px(x + f64::from(c), y)],
+                vec![
+                    px(x + sc.len(f64::from(a)), y),
+                    px(x + sc.len(f64::from(c)), y),
+                ],
                 style,
             ))
             .map_err(draw_err)?;
         }
         if s.markers {
             area.draw(&Circle::new(
-                px(x + 0.5 * LEGEND_SAMPLE, y),
-                LINE_WIDTH + 2,
+                px(x + sc.len(0.5 * LEGEND_SAMPLE), y),
+                sc.px(LINE_WIDTH + 2),
                 style.color.filled(),
             ))
             .map_err(draw_err)?;
         }
         area.draw(&Text::new(
             s.label.clone(),
-            px(x + LEGEND_SAMPLE + LEGEND_GAP, y),
+            px(x + sc.len(LEGEND_SAMPLE + LEGEND_GAP), y),
             text.clone(),
         ))
         .map_err(draw_err)?;
@@ -1044,7 +1361,7 @@ fn draw_legend<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The three pieces of a legend sample line, in pixels from its left end.
+/// The three pieces of a legend sample line, in pixels at [`BASE_DPI`] from its left end.
 fn legend_pieces(style: LineStyle) -> [(i32, i32); 3] {
     match style {
         LineStyle::Solid => [(0, 24); 3],
@@ -1059,13 +1376,13 @@ fn draw_figure<DB: DrawingBackend>(
     layout: &Layout,
 ) -> Result<(), PlotError> {
     let (legends, column) = place_legends(fig, layout)?;
+    let sc = layout.s;
     root.fill(&WHITE).map_err(draw_err)?;
     if !fig.title.is_empty() {
-        let (top, _) = root.split_vertically(TITLE_HEIGHT);
-        top.titled(&fig.title, (FONT_FAMILY, TITLE_FONT))
-            .map_err(draw_err)?;
+        let (top, _) = root.split_vertically(sc.px(TITLE_HEIGHT));
+        titled(&top, &fig.title, TITLE_FONT, sc)?;
     }
-    let areas = panel_areas(root, fig);
+    let areas = panel_areas(root, fig, sc);
     for (((panel, pl), area), legend) in fig
         .panels
         .iter()
@@ -1073,32 +1390,64 @@ fn draw_figure<DB: DrawingBackend>(
         .zip(&areas)
         .zip(&legends)
     {
-        draw_panel(area, panel, pl, column, legend.as_ref())?;
+        draw_panel(area, panel, pl, column, legend.as_ref(), sc)?;
     }
     Ok(())
 }
 
-/// The chart of a graph panel: its caption, label areas and margins, `right` more pixels on the right
-/// for a column of legends.
+/// Draws `text` centred at the top of `area` in a font of `font` pixels (at [`BASE_DPI`]) and
+/// returns the area below it: plotters' `DrawingArea::titled`, with its padding above the text
+/// (half the text's height, at most 5 pixels) scaled with the figure. A text wider than the area
+/// (a long title over a one-column figure) is drawn in a smaller font, to fit.
+fn titled<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    font: u32,
+    sc: Scale,
+) -> Result<DrawingArea<DB, Shift>, PlotError> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    use plotters::style::IntoTextStyle as _;
+    let (family, mut size) = sc.font(font);
+    let (w, _) = area.dim_in_pixel();
+    let (text_w, _) = area
+        .estimate_text_size(text, &(family, size).into_text_style(area))
+        .map_err(draw_err)?;
+    if text_w > w {
+        // a little under the ratio, as glyph widths do not scale exactly with the size
+        size *= 0.97 * f64::from(w) / f64::from(text_w);
+    }
+    let style = (family, size).into_text_style(area);
+    let (_, text_h) = area.estimate_text_size(text, &style).map_err(draw_err)?;
+    let pad = (text_h / 2).min(sc.px(5));
+    area.draw_text(
+        text,
+        &style.pos(Pos::new(HPos::Center, VPos::Top)),
+        ((w / 2) as i32, pad as i32),
+    )
+    .map_err(draw_err)?;
+    Ok(area.split_vertically(pad * 2 + text_h).1)
+}
+
+/// The chart of a graph panel: its margins, caption and label areas, `right` more pixels on the right
+/// for a column of legends. (The margins and caption are laid out here rather than by plotters'
+/// `ChartBuilder`, whose caption padding is a fixed 5 pixels, so that they scale with the figure.)
 fn build_chart<'a, DB: DrawingBackend + 'a>(
-    area: &'a DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
     panel: &Panel,
     pl: &PanelLayout,
     right: u32,
+    sc: Scale,
 ) -> Result<Chart<'a, DB>, PlotError> {
-    let x_area: u32 = if pl.show_x_label { 50 } else { 28 };
-    let mut builder = ChartBuilder::on(area);
-    builder
-        .margin_top(10)
-        .margin_right(24 + right)
-        .margin_left(6)
-        .margin_bottom(4)
+    let x_area = sc.px(if pl.show_x_label { 50 } else { 28 });
+    let margin = |base: u32| sc.px(base) as i32;
+    let inner = area.margin(margin(10), margin(4), margin(6), margin(24) + right as i32);
+    let inner = match &panel.title {
+        Some(title) => titled(&inner, title, CAPTION_FONT, sc)?,
+        None => inner,
+    };
+    ChartBuilder::on(&inner)
         .x_label_area_size(x_area)
-        .y_label_area_size(78);
-    if let Some(title) = &panel.title {
-        builder.caption(title, (FONT_FAMILY, CAPTION_FONT));
-    }
-    builder
+        .y_label_area_size(sc.px(78))
         .build_cartesian_2d(pl.x.0..pl.x.1, pl.y.0..pl.y.1)
         .map_err(draw_err)
 }
@@ -1109,19 +1458,27 @@ fn draw_panel<DB: DrawingBackend>(
     pl: &PanelLayout,
     column: u32,
     legend: Option<&LegendPlacement>,
+    sc: Scale,
 ) -> Result<(), PlotError> {
     if panel.drawing.is_some() {
-        return draw_drawing(area, panel, pl);
+        return draw_drawing(area, panel, pl, sc);
     }
-    let mut chart = build_chart(area, panel, pl, column)?;
+    let mut chart = build_chart(area, panel, pl, column, sc)?;
 
     let (x_step, y_step) = (tick_step(pl.x, X_TICKS), tick_step(pl.y, Y_TICKS));
     let x_fmt = move |v: &f64| tick_label(*v, x_step);
     let y_fmt = move |v: &f64| tick_label(*v, y_step);
+    // plotters' tick marks: 5 % of the plot's smaller side, at most 5 pixels (at BASE_DPI)
+    let tick = {
+        let (w, h) = chart.plotting_area().dim_in_pixel();
+        ((0.05 * f64::from(w.min(h))).round() as i32).min(sc.px(5) as i32)
+    };
     let mut mesh = chart.configure_mesh();
-    mesh.label_style((FONT_FAMILY, TICK_FONT))
-        .axis_desc_style((FONT_FAMILY, AXIS_FONT))
-        .bold_line_style(RGBColor(225, 225, 225))
+    mesh.label_style(sc.font(TICK_FONT))
+        .axis_desc_style(sc.font(AXIS_FONT))
+        .axis_style(ShapeStyle::from(RGBColor(0, 0, 0)).stroke_width(sc.px(1)))
+        .set_all_tick_mark_size(tick)
+        .bold_line_style(ShapeStyle::from(RGBColor(225, 225, 225)).stroke_width(sc.px(1)))
         .light_line_style(TRANSPARENT)
         .x_labels(X_TICKS)
         .y_labels(Y_TICKS)
@@ -1133,19 +1490,19 @@ fn draw_panel<DB: DrawingBackend>(
     }
     mesh.draw().map_err(draw_err)?;
 
-    draw_curves(&mut chart, panel, pl)?;
-    draw_notes(&mut chart, panel)?;
+    draw_curves(&mut chart, panel, pl, sc)?;
+    draw_notes(&mut chart, panel, sc)?;
 
     // A box around the plot, as in the paper's figures.
     chart
         .draw_series(std::iter::once(Rectangle::new(
             [(pl.x.0, pl.y.0), (pl.x.1, pl.y.1)],
-            ShapeStyle::from(RGBColor(0, 0, 0)).stroke_width(1),
+            ShapeStyle::from(RGBColor(0, 0, 0)).stroke_width(sc.px(1)),
         )))
         .map_err(draw_err)?;
 
     if let Some(at) = legend {
-        draw_legend(area, panel, at)?;
+        draw_legend(area, panel, at, sc)?;
     }
     Ok(())
 }
@@ -1164,19 +1521,19 @@ fn draw_curves<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,
     panel: &Panel,
     pl: &PanelLayout,
+    sc: Scale,
 ) -> Result<(), PlotError> {
     // Pink highlights first, under every curve of the panel.
-    let pink = ShapeStyle::from(HIGHLIGHT_PINK).stroke_width(HIGHLIGHT_WIDTH);
+    let pink = ShapeStyle::from(HIGHLIGHT_PINK).stroke_width(sc.px(HIGHLIGHT_WIDTH));
     for s in &panel.series {
         let Some(mask) = &s.highlight else { continue };
         let flagged = |i: usize| mask.get(i).copied().unwrap_or(false);
         for line in polylines(s, flagged, pl.x, pl.y) {
             if line.len() == 1 {
                 chart
-                    .draw_series(
-                        line.iter()
-                            .map(|&p| Circle::new(p, HIGHLIGHT_WIDTH / 2, HIGHLIGHT_PINK.filled())),
-                    )
+                    .draw_series(line.iter().map(|&p| {
+                        Circle::new(p, sc.px(HIGHLIGHT_WIDTH / 2), HIGHLIGHT_PINK.filled())
+                    }))
                     .map_err(draw_err)?;
             } else {
                 chart
@@ -1188,13 +1545,13 @@ fn draw_curves<'a, DB: DrawingBackend + 'a>(
 
     for (index, s) in panel.series.iter().enumerate() {
         let color = rgb(s.color, index);
-        let style = ShapeStyle::from(color).stroke_width(LINE_WIDTH);
+        let style = ShapeStyle::from(color).stroke_width(sc.px(LINE_WIDTH));
         if s.markers {
             chart
                 .draw_series(
                     finite_points(s)
                         .filter(|&(x, y)| x >= pl.x.0 && x <= pl.x.1 && y >= pl.y.0 && y <= pl.y.1)
-                        .map(|p| Circle::new(p, LINE_WIDTH + 2, color.filled())),
+                        .map(|p| Circle::new(p, sc.px(LINE_WIDTH + 2), color.filled())),
                 )
                 .map_err(draw_err)?;
         }
@@ -1203,15 +1560,19 @@ fn draw_curves<'a, DB: DrawingBackend + 'a>(
                 chart
                     .draw_series(
                         line.iter()
-                            .map(|&p| Circle::new(p, LINE_WIDTH + 1, color.filled())),
+                            .map(|&p| Circle::new(p, sc.px(LINE_WIDTH + 1), color.filled())),
                     )
                     .map_err(draw_err)?;
                 continue;
             }
             match s.style {
                 LineStyle::Solid => chart.draw_series(LineSeries::new(line, style)),
-                LineStyle::Dashed => chart.draw_series(DashedLineSeries::new(line, 9, 5, style)),
-                LineStyle::Dotted => chart.draw_series(DashedLineSeries::new(line, 2, 4, style)),
+                LineStyle::Dashed => {
+                    chart.draw_series(DashedLineSeries::new(line, sc.px(9), sc.px(5), style))
+                }
+                LineStyle::Dotted => {
+                    chart.draw_series(DashedLineSeries::new(line, sc.px(2), sc.px(4), style))
+                }
             }
             .map_err(draw_err)?;
         }
@@ -1224,10 +1585,12 @@ fn draw_curves<'a, DB: DrawingBackend + 'a>(
 fn draw_notes<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,
     panel: &Panel,
+    sc: Scale,
 ) -> Result<(), PlotError> {
     use plotters::style::text_anchor::{HPos, Pos, VPos};
     use plotters::style::IntoFont as _;
-    let style = (FONT_FAMILY, LEGEND_FONT)
+    let style = sc
+        .font(LEGEND_FONT)
         .into_font()
         .color(&RGBColor(40, 40, 40))
         .pos(Pos::new(HPos::Center, VPos::Top));
@@ -1258,7 +1621,7 @@ pub fn equal_aspect(x: (f64, f64), y: (f64, f64), px: (u32, u32)) -> ((f64, f64)
     }
 }
 
-/// Margins of a drawing panel (pixels): top, right, bottom, left.
+/// Margins of a drawing panel (pixels at [`BASE_DPI`]): top, right, bottom, left.
 const DRAWING_MARGIN: [u32; 4] = [4, 14, 4, 14];
 
 /// A panel drawn to scale (see [`ScaleBar`]): curves, notes and the scale bar, no axes.
@@ -1266,8 +1629,9 @@ fn draw_drawing<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
     pl: &PanelLayout,
+    sc: Scale,
 ) -> Result<(), PlotError> {
-    let [top, right, bottom, left] = DRAWING_MARGIN;
+    let [top, right, bottom, left] = DRAWING_MARGIN.map(|m| sc.px(m));
     let (w, h) = area.dim_in_pixel();
     let px = (
         w.saturating_sub(left + right).max(1),
@@ -1286,15 +1650,15 @@ fn draw_drawing<DB: DrawingBackend>(
         .margin_left(left)
         .build_cartesian_2d(x.0..x.1, y.0..y.1)
         .map_err(draw_err)?;
-    draw_curves(&mut chart, panel, &pl)?;
-    draw_notes(&mut chart, panel)?;
+    draw_curves(&mut chart, panel, &pl, sc)?;
+    draw_notes(&mut chart, panel, sc)?;
     if let Some(bar) = &panel.drawing {
         use plotters::style::text_anchor::{HPos, Pos, VPos};
         use plotters::style::IntoFont as _;
-        let ink = ShapeStyle::from(RGBColor(0, 0, 0)).stroke_width(LINE_WIDTH);
+        let ink = ShapeStyle::from(RGBColor(0, 0, 0)).stroke_width(sc.px(LINE_WIDTH));
         let (x0, x1, yb) = (bar.x, bar.x + bar.length, bar.y);
         // end ticks a few pixels high
-        let tick = 4.0 * (y.1 - y.0) / f64::from(px.1);
+        let tick = sc.len(4.0) * (y.1 - y.0) / f64::from(px.1);
         chart
             .draw_series([
                 PathElement::new(vec![(x0, yb), (x1, yb)], ink),
@@ -1302,8 +1666,9 @@ fn draw_drawing<DB: DrawingBackend>(
                 PathElement::new(vec![(x1, yb - tick), (x1, yb + tick)], ink),
             ])
             .map_err(draw_err)?;
-        let gap = 6.0 * (x.1 - x.0) / f64::from(px.0);
-        let style = (FONT_FAMILY, LEGEND_FONT)
+        let gap = sc.len(6.0) * (x.1 - x.0) / f64::from(px.0);
+        let style = sc
+            .font(LEGEND_FONT)
             .into_font()
             .color(&RGBColor(0, 0, 0))
             .pos(Pos::new(HPos::Left, VPos::Center));
@@ -1577,6 +1942,16 @@ mod tests {
         // the steps plotters picks
         assert!((tick_step((-1.0, 7.0), 10) - 1.0).abs() < 1e-12);
         assert!((tick_step((-0.1, 0.25), 6) - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_png_crc_is_the_standard_one() {
+        // the check value of CRC-32 (ISO 3309, as zlib's crc32): "123456789" → CBF43926
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        // the IEND chunk every PNG ends with: type only, CRC AE426082
+        assert_eq!(crc32(b"IEND"), 0xAE42_6082);
+        // bytes that are not a PNG get no pHYs chunk, but an error
+        assert!(png_with_resolution(b"GIF89a not a png at all, long enough", 300.0).is_err());
     }
 
     #[test]

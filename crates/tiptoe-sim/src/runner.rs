@@ -3,7 +3,7 @@
 //! `metrics.json`, the resolved scenario, and the plots as PNG and SVG.
 
 use crate::output::{CsvWriter, OutputDir};
-use crate::plot::{render, Figure, LineStyle, Panel, Series};
+use crate::plot::{render_to, Figure, Formats, LineStyle, Panel, PaperSize, Series};
 use crate::scenario::{PanelSpec, PaperClaim, PlotSpec, ScenarioSet, SeriesSpec, UserMetric};
 use crate::sim::{run, RunResult};
 use rayon::prelude::*;
@@ -391,6 +391,10 @@ pub fn default_plot_specs(run: &SetRun) -> Vec<PlotSpec> {
                 panel("(b) joint space", "q (rad)", joints),
                 panel("(c) torques", "τ (N m)", torques),
             ],
+            width_in: None,
+            height_in: None,
+            dpi: None,
+            formats: None,
         },
         PlotSpec {
             name: format!("{name}-balance"),
@@ -413,12 +417,50 @@ pub fn default_plot_specs(run: &SetRun) -> Vec<PlotSpec> {
                     vec![series("Gv".into(), None, None)],
                 ),
             ],
+            width_in: None,
+            height_in: None,
+            dpi: None,
+            formats: None,
         },
     ]
 }
 
-/// Build the figures a scenario asks for (or, without `[[plot]]`, [`default_plot_specs`]).
-pub fn figures(run: &SetRun) -> Vec<(String, Figure)> {
+/// A figure of a run as it is written: `NAME.png` and/or `NAME.svg`, at its size on paper.
+#[derive(Debug, Clone)]
+pub struct PlotFile {
+    /// The file name, without extension.
+    pub name: String,
+    /// The figure, sized on paper as its `[[plot]]` or `[[snapshots]]` table asks.
+    pub figure: Figure,
+    /// The files written.
+    pub formats: Formats,
+}
+
+impl PlotFile {
+    /// The figure `name` sized on `paper`, written as `formats` (`None`: PNG and SVG); an error
+    /// names the figure and the key.
+    fn new(
+        run: &SetRun,
+        name: &str,
+        figure: Figure,
+        paper: &PaperSize,
+        formats: Option<&[String]>,
+    ) -> Result<Self, RunError> {
+        let bad = |e: crate::plot::PlotError| RunError::Output {
+            dir: run.set.base.name.clone(),
+            reason: format!("plot {name}: {e}"),
+        };
+        Ok(Self {
+            name: name.to_string(),
+            figure: figure.on_paper(paper).map_err(bad)?,
+            formats: Formats::parse(formats).map_err(bad)?,
+        })
+    }
+}
+
+/// Build the figures a scenario asks for (or, without `[[plot]]`, [`default_plot_specs`]), each at
+/// the size on paper its `[[plot]]` asks for.
+pub fn figures(run: &SetRun) -> Result<Vec<PlotFile>, RunError> {
     let mut out = Vec::new();
     let defaults;
     let specs = if run.set.base.plot.is_empty() {
@@ -484,15 +526,22 @@ pub fn figures(run: &SetRun) -> Vec<(String, Figure)> {
         } else {
             p.title.clone()
         };
-        out.push((p.name.clone(), Figure::new(title, panels)));
+        let figure = Figure::new(title, panels);
+        out.push(PlotFile::new(
+            run,
+            &p.name,
+            figure,
+            &p.paper(),
+            p.formats.as_deref(),
+        )?);
     }
-    out
+    Ok(out)
 }
 
 /// The film strips a scenario asks for ([`crate::filmstrip`]): the robot (the true one, from the
 /// trajectory's q, interpolated at each time; a time past the end of a run that fell shows its last
-/// sample).
-pub fn snapshot_figures(run: &SetRun) -> Vec<(String, Figure)> {
+/// sample), each at the resolution its `[[snapshots]]` asks for.
+pub fn snapshot_figures(run: &SetRun) -> Result<Vec<PlotFile>, RunError> {
     let mut out = Vec::new();
     for sp in &run.set.base.snapshots {
         let idx = match &sp.variant {
@@ -528,12 +577,16 @@ pub fn snapshot_figures(run: &SetRun) -> Vec<(String, Figure)> {
         } else {
             sp.title.clone()
         };
-        out.push((
-            sp.name.clone(),
-            crate::filmstrip::film_strip(&title, &frames),
-        ));
+        let figure = crate::filmstrip::film_strip(&title, &frames);
+        out.push(PlotFile::new(
+            run,
+            &sp.name,
+            figure,
+            &sp.paper(),
+            sp.formats.as_deref(),
+        )?);
     }
-    out
+    Ok(out)
 }
 
 /// A title for an animation of one variant: the scenario's title (a long one cut to its first two
@@ -721,14 +774,18 @@ pub fn write_results(run: &SetRun, dir: &Path) -> Result<PathBuf, RunError> {
             .write("columns.json", text.as_bytes())
             .map_err(|e| oerr(e.to_string()))?;
     }
-    for (name, fig) in figures(run).into_iter().chain(snapshot_figures(run)) {
-        let png = staging
-            .file(format!("{name}.png"))
-            .map_err(|e| oerr(e.to_string()))?;
-        let svg = staging
-            .file(format!("{name}.svg"))
-            .map_err(|e| oerr(e.to_string()))?;
-        render(&fig, &png, &svg).map_err(|e| oerr(format!("plot {name}: {e}")))?;
+    for plot in figures(run)?.into_iter().chain(snapshot_figures(run)?) {
+        let name = &plot.name;
+        let file = |ext: &str, wanted: bool| {
+            wanted
+                .then(|| staging.file(format!("{name}.{ext}")))
+                .transpose()
+                .map_err(|e| oerr(e.to_string()))
+        };
+        let png = file("png", plot.formats.png)?;
+        let svg = file("svg", plot.formats.svg)?;
+        render_to(&plot.figure, png.as_deref(), svg.as_deref())
+            .map_err(|e| oerr(format!("plot {name}: {e}")))?;
     }
     for (name, anim, formats) in animations(run)? {
         for ext in formats {

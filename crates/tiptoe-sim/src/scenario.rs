@@ -135,6 +135,23 @@ pub struct SnapshotSpec {
     /// Which variant (label); default the first.
     #[serde(default)]
     pub variant: Option<String>,
+    /// Resolution of the PNG (pixels per inch, at least 50); default 100. The strip's size follows
+    /// from its frames (9 in across at most frames); its text and lines keep their size on paper.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dpi: Option<f64>,
+    /// Which files: `"png"`, `"svg"` (default both).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formats: Option<Vec<String>>,
+}
+
+impl SnapshotSpec {
+    /// The size on paper this strip asks for: its resolution only.
+    pub fn paper(&self) -> crate::plot::PaperSize {
+        crate::plot::PaperSize {
+            dpi: self.dpi,
+            ..Default::default()
+        }
+    }
 }
 
 /// The controller's own model: another file, and/or changes to bodies.
@@ -729,6 +746,31 @@ pub struct PlotSpec {
     pub title: String,
     /// Panels, top to bottom.
     pub panel: Vec<PanelSpec>,
+    /// Width on paper (in); default 9 in (900 pixels at 100 dpi). A two-column paper's text is
+    /// about 7 in wide, one column about 3.4 in.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width_in: Option<f64>,
+    /// Height on paper of the whole figure, title included (in); default 0.34 in + 2.6 in per panel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_in: Option<f64>,
+    /// Resolution of the PNG (pixels per inch, at least 50); default 100. Text, lines and margins
+    /// keep their size on paper: at 300 dpi they are three times as many pixels as at 100.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dpi: Option<f64>,
+    /// Which files: `"png"`, `"svg"` (default both).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formats: Option<Vec<String>>,
+}
+
+impl PlotSpec {
+    /// The size on paper this plot asks for (all `None` for none).
+    pub fn paper(&self) -> crate::plot::PaperSize {
+        crate::plot::PaperSize {
+            width_in: self.width_in,
+            height_in: self.height_in,
+            dpi: self.dpi,
+        }
+    }
 }
 
 /// One panel.

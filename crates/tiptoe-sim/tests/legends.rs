@@ -16,10 +16,10 @@ fn scenario(name: &str) -> ScenarioSet {
 fn the_legends_of_fig08_and_fig12_cover_no_data() {
     for file in ["fig08-imu-bias.toml", "fig12-step-comparison.toml"] {
         let run = run_set(&scenario(file), false).unwrap();
-        let figs = figures(&run);
+        let figs = figures(&run).unwrap();
         assert!(!figs.is_empty());
-        for (name, fig) in &figs {
-            assert_legends_clear(name, fig);
+        for plot in &figs {
+            assert_legends_clear(&plot.name, &plot.figure);
         }
     }
 }
