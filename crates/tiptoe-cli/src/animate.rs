@@ -1,4 +1,4 @@
-//! `tiptoe animate`: an animated GIF or a self-contained HTML page of a run, from a results directory
+//! `tiptoe animate`: an animated GIF, a self-contained HTML page or an animated SVG of a run, from a results directory
 //! (`tiptoe run --out DIR`) or by running a scenario file.
 
 use anyhow::{bail, Context, Result};
@@ -13,7 +13,7 @@ use tiptoe_sim::trajectory::Trajectory;
 pub struct AnimateArgs<'a> {
     /// A results directory or a scenario file.
     pub input: &'a Path,
-    /// The output file (`.gif` or `.html`).
+    /// The output file (`.gif`, `.html` or `.svg`, or `.png` for one frame).
     pub out: Option<PathBuf>,
     /// The variant to animate (its label); default the first.
     pub variant: Option<&'a str>,

@@ -135,11 +135,15 @@ enum Command {
         set: Vec<String>,
     },
     /// Animate a run: the robot, its commanded pose, the CoM and a trace of the signals, as an animated
-    /// GIF or a self-contained HTML page (by the extension of --out), in real time by default.
+    /// GIF, a self-contained HTML page or an animated SVG (by the extension of --out), in real time by
+    /// default. The HTML and the SVG play in any browser with no server and no network; the SVG needs no
+    /// script (SMIL animation). A run of T simulated seconds gives floor(T / (speed · Δ)) + 1 frames,
+    /// each shown for Δ = 1/fps rounded to whole hundredths of a second. The file is written whole or
+    /// not at all.
     Animate {
         /// A results directory of `tiptoe run` (or `reproduce`), or a scenario file to run.
         input: PathBuf,
-        /// The output file, `.gif` or `.html`, or `.png` for one frame (default DIR/animation.gif, or NAME.gif for a scenario).
+        /// The output file, `.gif`, `.html` or `.svg`, or `.png` for one frame (default DIR/animation.gif, or NAME.gif for a scenario).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Simulated seconds per second of playback (1: real time; 0.25: four times slower).

@@ -179,7 +179,7 @@ fn the_one_joint_atlas_equals_inspect_and_bad_requests_name_the_cause() {
 }
 
 #[test]
-fn animate_writes_a_gif_an_html_page_and_a_still_from_a_results_directory() {
+fn animate_writes_a_gif_an_html_page_an_svg_and_a_still_from_a_results_directory() {
     let dir = temp_dir("anim");
     let dir_s = dir.to_str().unwrap();
     let (code, _, err) = tiptoe(&[
@@ -194,6 +194,7 @@ fn animate_writes_a_gif_an_html_page_and_a_still_from_a_results_directory() {
     for (file, extra) in [
         ("a.gif", vec!["--size", "200,160", "--fps", "10"]),
         ("a.html", vec![]),
+        ("a.svg", vec![]),
         ("a.png", vec!["--at", "0.2"]),
     ] {
         let out = dir.join(file);
@@ -213,6 +214,9 @@ fn animate_writes_a_gif_an_html_page_and_a_still_from_a_results_directory() {
     }
     let (code, _, err) = tiptoe(&["animate", dir_s, "--out", "x.mp4"]);
     assert_eq!(code, 2);
-    assert!(err.contains("x.mp4") && err.contains(".gif"), "{err}");
+    assert!(
+        err.contains("x.mp4") && err.contains(".gif") && err.contains(".svg"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -4,16 +4,19 @@
 //! manages), a grey ghost of the commanded pose, a time stamp, and beneath them a trace of the main
 //! signals against time with a cursor at the frame's time.
 //!
-//! Two formats: an animated GIF ([`write_gif`], plotters' GIF backend) and one self-contained HTML file
+//! Three formats: an animated GIF ([`write_gif`], plotters' GIF backend), one self-contained HTML file
 //! ([`html_string`], [`write_html`]) whose frames are embedded as JSON and drawn on a canvas by a short
-//! script, so that it plays in any browser with no server and no network.
+//! script, and one animated SVG file ([`svg_string`], [`write_svg`]) played by the browser's SVG
+//! animation with no script; the HTML and the SVG play in any browser with no server and no network.
+//! All three place their drawing by one [`Layout`] and draw the same [`Frame`]s.
 //!
 //! # Timing
 //!
 //! Real time by default: frame k shows simulated time t₀ + k · speed · Δ, and each frame stays on screen
 //! for Δ. A GIF counts frame delays in hundredths of a second, so Δ is 1/fps rounded to a whole number
 //! of centiseconds (25 fps is exactly 4 cs; 30 fps becomes 3 cs, i.e. 33.3 fps), and both formats use the
-//! same Δ ([`Animation::frame_interval`]). A run of duration T gives ⌊T / (speed · Δ)⌋ + 1 frames.
+//! same Δ ([`Animation::frame_interval`]). A run of duration T gives ⌊T / (speed · Δ)⌋ + 1 frames,
+//! and plays in that many times Δ (for T = 10 s at 25 fps in real time, 251 frames in 10.04 s).
 
 use std::path::{Path, PathBuf};
 
@@ -30,6 +33,11 @@ use tiptoe_core::{Model, Workspace};
 use crate::output;
 use crate::pose::{commanded_q, MotionSchedule, Pose};
 use crate::trajectory::Trajectory;
+
+mod layout;
+mod svg;
+pub use layout::{Layout, Tick, TraceBox, TITLE_HEIGHT};
+pub use svg::{svg_string, write_svg};
 
 /// Most frames an animation may have (a 10-minute run at 25 fps is 15,000).
 pub const MAX_FRAMES: usize = 20_000;
@@ -155,7 +163,7 @@ pub enum AnimationError {
     #[error("trajectory: {0}")]
     Trajectory(String),
     /// The output file's extension names no format we write.
-    #[error("{path}: unknown animation format (use .gif or .html, or .png for one frame)")]
+    #[error("{path}: unknown animation format (use .gif, .html or .svg, or .png for one frame)")]
     Format {
         /// The requested file.
         path: PathBuf,
@@ -363,7 +371,7 @@ fn draw_pose<DB: DrawingBackend>(
     pose: &Pose,
     color: RGBColor,
     width: u32,
-    px_per_m: f64,
+    joint_r: f64,
 ) -> Result<(), AnimationError> {
     let line = ShapeStyle::from(color).stroke_width(width);
     for l in &pose.links {
@@ -394,7 +402,7 @@ fn draw_pose<DB: DrawingBackend>(
             )))
             .map_err(draw_err)?;
     }
-    let r = ((0.012 * px_per_m).round() as i32).clamp(3, 8);
+    let r = joint_r as i32;
     for j in &pose.joints {
         chart
             .draw_series(std::iter::once(Circle::new(
@@ -414,18 +422,16 @@ fn draw_frame<DB: DrawingBackend>(
     k: usize,
 ) -> Result<(), AnimationError> {
     let frame = &anim.frames[k];
+    let layout = Layout::of(anim);
     root.fill(&WHITE).map_err(draw_err)?;
-    let (w, h) = root.dim_in_pixel();
-    let trace_h = (f64::from(h) * TRACE_FRACTION) as u32;
-    let (top, bottom) = root.split_vertically(h - trace_h);
-    let title_h = 26u32;
-    let (title_area, robot_area) = top.split_vertically(title_h);
+    let (top, bottom) = root.split_vertically((layout.robot_top + layout.robot_h) as u32);
+    let (title_area, robot_area) = top.split_vertically(layout.robot_top as u32);
     title_area
         .titled(&anim.title, ("sans-serif", 15))
         .map_err(draw_err)?;
     let (rw, rh) = robot_area.dim_in_pixel();
     let ((x0, x1), (y0, y1)) = crate::plot::equal_aspect(anim.view.0, anim.view.1, (rw, rh));
-    let px_per_m = f64::from(rw) / (x1 - x0);
+    let px_per_m = layout.scale;
     let mut chart = ChartBuilder::on(&robot_area)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(draw_err)?;
@@ -449,9 +455,9 @@ fn draw_frame<DB: DrawingBackend>(
         x += hatch;
     }
     if let Some(g) = &frame.ghost {
-        draw_pose(&mut chart, g, GHOST_GREY, 3, px_per_m)?;
+        draw_pose(&mut chart, g, GHOST_GREY, 3, layout.joint_r)?;
     }
-    draw_pose(&mut chart, &frame.robot, ROBOT_BLUE, 4, px_per_m)?;
+    draw_pose(&mut chart, &frame.robot, ROBOT_BLUE, 4, layout.joint_r)?;
     // the support point: a small triangle under the first link
     let s = 10.0 / px_per_m;
     chart
@@ -506,37 +512,32 @@ fn draw_frame<DB: DrawingBackend>(
             ("sans-serif", 12).into_font().color(&RGBColor(90, 90, 90)),
         ))
         .map_err(draw_err)?;
-    draw_trace(&bottom, anim, frame.t, w)
+    draw_trace(&bottom, anim, &layout, frame.t)
 }
 
+/// The trace in the plot box of `layout` (the area is the canvas below the robot's panel).
 fn draw_trace<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     anim: &Animation,
+    layout: &Layout,
     t: f64,
-    _width: u32,
 ) -> Result<(), AnimationError> {
     let tt = &anim.trace_t;
-    let (t0, t1) = (tt[0], tt[tt.len() - 1]);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for s in &anim.trace {
-        for &v in s.y.iter().filter(|v| v.is_finite()) {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-    }
-    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
-        (lo, hi) = (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0);
-    }
-    let pad = 0.08 * (hi - lo);
+    let b = &layout.trace;
+    let (t0, t1) = b.t;
+    let (lo, hi) = b.y;
     let x_step = crate::plot::tick_step((t0, t1), 8);
-    let y_step = crate::plot::tick_step((lo - pad, hi + pad), 4);
+    let y_step = crate::plot::tick_step((lo, hi), 4);
+    let area_top = layout.robot_top + layout.robot_h;
+    let y_labels = 44.0;
     let mut chart = ChartBuilder::on(area)
-        .margin_left(8)
-        .margin_right(16)
-        .margin_bottom(4)
-        .x_label_area_size(22)
-        .y_label_area_size(44)
-        .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
+        .margin_top((b.top - area_top) as u32)
+        .margin_left((b.left - y_labels) as u32)
+        .margin_right((layout.width - b.right) as u32)
+        .margin_bottom(0)
+        .x_label_area_size((layout.height - b.bottom) as u32)
+        .y_label_area_size(y_labels as u32)
+        .build_cartesian_2d(t0..t1, lo..hi)
         .map_err(draw_err)?;
     chart
         .configure_mesh()
@@ -570,7 +571,7 @@ fn draw_trace<DB: DrawingBackend>(
     }
     chart
         .draw_series(std::iter::once(PathElement::new(
-            vec![(t, lo - pad), (t, hi + pad)],
+            vec![(t, lo), (t, hi)],
             ShapeStyle::from(RGBColor(0, 0, 0)).stroke_width(1),
         )))
         .map_err(draw_err)?;
@@ -656,7 +657,7 @@ fn pose_json(p: &Pose) -> serde_json::Value {
 }
 
 /// The animation's data as the HTML page embeds it: `frames` (each `t`, `robot`, `ghost`), `interval`
-/// (s per frame), `speed`, `view`, `support`, `trace`.
+/// (s per frame), `speed`, `view`, `support`, `trace`, and the `layout` ([`Layout`]) the player draws by.
 pub fn animation_json(anim: &Animation) -> serde_json::Value {
     let frames: Vec<serde_json::Value> = anim
         .frames
@@ -684,6 +685,7 @@ pub fn animation_json(anim: &Animation) -> serde_json::Value {
                 "y": s.y.iter().map(|&v| r4(v)).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
         },
+        "layout": serde_json::to_value(Layout::of(anim)).unwrap_or_default(),
         "frames": frames,
     })
 }
@@ -751,6 +753,8 @@ pub enum Format {
     Gif,
     /// `.html` or `.htm`
     Html,
+    /// `.svg`: animated by SMIL, no script
+    Svg,
     /// `.png`: one still frame
     Png,
 }
@@ -766,6 +770,7 @@ impl Format {
         {
             Some("gif") => Ok(Format::Gif),
             Some("html") | Some("htm") => Ok(Format::Html),
+            Some("svg") => Ok(Format::Svg),
             Some("png") => Ok(Format::Png),
             _ => Err(AnimationError::Format {
                 path: path.to_path_buf(),
@@ -780,6 +785,7 @@ pub fn write(anim: &Animation, path: &Path, still: Option<f64>) -> Result<(), An
     match Format::of(path)? {
         Format::Gif => write_gif(anim, path),
         Format::Html => write_html(anim, path),
+        Format::Svg => write_svg(anim, path),
         Format::Png => write_frame_png(
             anim,
             anim.frame_near(still.unwrap_or(f64::NEG_INFINITY)),

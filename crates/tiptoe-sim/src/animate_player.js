@@ -1,5 +1,6 @@
 // tiptoe animation player: draws the frames embedded in #tiptoe-animation on the canvas #view, in real
-// time (each frame shown for data.interval seconds), as tiptoe's GIF writer draws them.
+// time (each frame shown for data.interval seconds), as tiptoe's GIF writer draws them, placed by the
+// layout tiptoe computed (data.layout: the same pixels as the GIF and the SVG).
 (function () {
   "use strict";
   var data = JSON.parse(document.getElementById("tiptoe-animation").textContent);
@@ -8,18 +9,14 @@
   var slider = document.getElementById("slider");
   var button = document.getElementById("play");
   var clock = document.getElementById("clock");
-  var W = canvas.width, H = canvas.height;
-  var traceH = Math.floor(H * 0.3), titleH = 26;
-  var robotH = H - traceH - titleH;
+  var L = data.layout, W = L.width, H = L.height, titleH = L.title_h;
   var frames = data.frames;
   var colors = ["#1f77b4", "#d62728", "#2ca02c"];
 
-  // metres to pixels, one scale for x and y, the view centred in the robot's area
-  var v = data.view;
-  var scale = Math.min(W / (v[1] - v[0]), robotH / (v[3] - v[2]));
-  var cx = 0.5 * (v[0] + v[1]), cy = 0.5 * (v[2] + v[3]);
+  // metres to pixels (Layout::px): one scale for x and y, the view centred in the robot's panel
+  var scale = L.scale, cx = L.centre[0], cy = L.centre[1];
   function X(x) { return W / 2 + (x - cx) * scale; }
-  function Y(y) { return titleH + robotH / 2 - (y - cy) * scale; }
+  function Y(y) { return L.robot_top + L.robot_h / 2 - (y - cy) * scale; }
 
   function line(x0, y0, x1, y1) { ctx.beginPath(); ctx.moveTo(x0, y0); ctx.lineTo(x1, y1); ctx.stroke(); }
 
@@ -30,43 +27,24 @@
       ctx.beginPath(); ctx.arc(X(w[0]), Y(w[1]), w[2] * scale, 0, 2 * Math.PI); ctx.stroke();
       line(X(w[0]), Y(w[1]), X(w[3]), Y(w[4]));
     });
-    var r = Math.min(8, Math.max(3, Math.round(0.012 * scale)));
+    var r = L.joint_r;
     p.joints.forEach(function (j) { ctx.beginPath(); ctx.arc(X(j[0]), Y(j[1]), r, 0, 2 * Math.PI); ctx.fill(); });
   }
 
-  // the trace's axes
-  var tt = data.trace.t, t0 = tt[0], t1 = tt[tt.length - 1];
-  var lo = Infinity, hi = -Infinity;
-  data.trace.signals.forEach(function (s) {
-    s.y.forEach(function (y) { if (y !== null) { lo = Math.min(lo, y); hi = Math.max(hi, y); } });
-  });
-  if (!(hi > lo)) { lo -= 1; hi += 1; }
-  var pad = 0.08 * (hi - lo); lo -= pad; hi += pad;
-  var left = 52, right = W - 16, top = H - traceH + 4, bottom = H - 22;
+  // the trace's plot box, spans and ticks (Layout::trace_px)
+  var tt = data.trace.t, B = L.trace;
+  var t0 = B.t[0], t1 = B.t[1], lo = B.y[0], hi = B.y[1];
+  var left = B.left, right = B.right, top = B.top, bottom = B.bottom;
   function TX(t) { return left + (t - t0) / (t1 - t0) * (right - left); }
   function TY(y) { return bottom - (y - lo) / (hi - lo) * (bottom - top); }
-
-  // ticks 1, 2 or 5 times a power of ten apart, at most about n of them, with the decimals the step needs
-  function ticks(a, b, n) {
-    var raw = (b - a) / n, mag = Math.pow(10, Math.floor(Math.log10(raw)));
-    var step = [1, 2, 5, 10].map(function (m) { return m * mag; }).filter(function (s) { return s >= raw; })[0];
-    var digits = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
-    var out = [];
-    for (var v = Math.ceil(a / step) * step; v <= b + 1e-9 * step; v += step) {
-      var text = v.toFixed(digits);
-      if (/^-[0.]*$/.test(text)) { text = text.slice(1); }
-      out.push({ v: v, text: text });
-    }
-    return out;
-  }
 
   function drawTrace(t) {
     ctx.strokeStyle = "#000"; ctx.lineWidth = 1; ctx.setLineDash([]);
     ctx.strokeRect(left, top, right - left, bottom - top);
     ctx.fillStyle = "#222"; ctx.font = "11px sans-serif"; ctx.textAlign = "center";
-    ticks(t0, t1, 8).forEach(function (tk) { ctx.fillText(tk.text, TX(tk.v), bottom + 13); });
+    B.t_ticks.forEach(function (tk) { ctx.fillText(tk.text, TX(tk.v), bottom + 13); });
     ctx.textAlign = "right";
-    ticks(lo, hi, 4).forEach(function (yk) { ctx.fillText(yk.text, left - 4, TY(yk.v) + 4); });
+    B.y_ticks.forEach(function (yk) { ctx.fillText(yk.text, left - 4, TY(yk.v) + 4); });
     ctx.textAlign = "left";
     data.trace.signals.forEach(function (s, i) {
       ctx.strokeStyle = colors[i % colors.length]; ctx.lineWidth = 2;
@@ -112,20 +90,27 @@
     drawTrace(f.t);
     slider.value = k;
     clock.textContent = "t = " + f.t.toFixed(2) + " s, frame " + (k + 1) + " of " + frames.length;
+    // the frame shown, for scripts and tests (a page whose script failed has none)
+    canvas.setAttribute("data-frame", String(k));
   }
 
-  var playing = true, k = 0, started = null, k0 = 0;
-  function tick(now) {
+  // playing: frame k0 + floor(elapsed / interval), the clock being performance.now(); one timer wakes
+  // the player at each frame's start (a frame changes 10-25 times a second, not at every repaint)
+  var playing = false, k = 0, started = 0, k0 = 0, timer = null;
+  function tick() {
+    timer = null;
     if (!playing) { return; }
-    if (started === null) { started = now; k0 = k; }
+    var now = window.performance.now();
     var next = k0 + Math.floor((now - started) / 1000 / data.interval);
     if (next >= frames.length) { started = now; k0 = 0; next = 0; } // loop
     if (next !== k) { k = next; draw(k); }
-    window.requestAnimationFrame(tick);
+    var due = started + (k - k0 + 1) * data.interval * 1000;
+    timer = window.setTimeout(tick, Math.max(0, due - now));
   }
   function setPlaying(p) {
-    playing = p; button.textContent = p ? "pause" : "play"; started = null;
-    if (p) { window.requestAnimationFrame(tick); }
+    playing = p; button.textContent = p ? "pause" : "play";
+    if (timer !== null) { window.clearTimeout(timer); timer = null; }
+    if (p) { started = window.performance.now(); k0 = k; tick(); }
   }
   button.addEventListener("click", function () { setPlaying(!playing); });
   slider.addEventListener("input", function () { setPlaying(false); k = +slider.value; draw(k); });

@@ -155,11 +155,23 @@ pub fn check_set(set: &ScenarioSet) -> Result<(), ScenarioError> {
             .map_err(|(key, reason)| err(key, reason))?;
     }
 
-    // animations: NAME.gif and NAME.html each (no other output has those extensions)
+    // animations: NAME.gif and NAME.html each (no other output has those extensions), and NAME.svg if
+    // asked, which a plot or film strip of that name may also write
     let mut anims: HashMap<&str, usize> = HashMap::new();
     for (k, a) in base.animation.iter().enumerate() {
         let key = format!("animation[{k}].name");
         check_file_name(&a.name).map_err(|r| err(key.clone(), r))?;
+        if crate::runner::animation_formats(a).contains(&"svg") {
+            if let Some(other) = files.get(a.name.as_str()) {
+                return Err(err(
+                    key,
+                    format!(
+                        "{:?} is also the name of {other}: an animation written as SVG needs a name of its own ({0}.svg)",
+                        a.name
+                    ),
+                ));
+            }
+        }
         if let Some(j) = anims.insert(a.name.as_str(), k) {
             return Err(err(
                 key,

@@ -614,8 +614,26 @@ pub fn animation_title(set: &ScenarioSet, label: &str) -> String {
     }
 }
 
+/// The formats an `[[animation]]` can ask for, each the extension of its file.
+pub const ANIMATION_FORMATS: [&str; 3] = ["gif", "html", "svg"];
+
+/// The formats an `[[animation]]` without `formats` writes.
+pub const DEFAULT_ANIMATION_FORMATS: [&str; 2] = ["gif", "html"];
+
+/// The formats an `[[animation]]` writes: those it names, in the order of [`ANIMATION_FORMATS`], or
+/// [`DEFAULT_ANIMATION_FORMATS`].
+pub fn animation_formats(a: &crate::scenario::AnimationSpec) -> Vec<&'static str> {
+    match &a.formats {
+        None => DEFAULT_ANIMATION_FORMATS.to_vec(),
+        Some(f) => ANIMATION_FORMATS
+            .into_iter()
+            .filter(|x| f.iter().any(|y| y == x))
+            .collect(),
+    }
+}
+
 /// An animation a scenario asks for: its file name (without extension), the frames, and the formats
-/// to write (`"gif"`, `"html"`).
+/// to write (`"gif"`, `"html"`, `"svg"`).
 pub type NamedAnimation = (String, crate::animate::Animation, Vec<&'static str>);
 
 /// The animations a scenario asks for (`[[animation]]`).
@@ -650,14 +668,7 @@ pub fn animations(run: &SetRun) -> Result<Vec<NamedAnimation>, RunError> {
                 dir: run.set.base.name.clone(),
                 reason: format!("animation {}: {e}", a.name),
             })?;
-        let formats = match &a.formats {
-            None => vec!["gif", "html"],
-            Some(f) => ["gif", "html"]
-                .into_iter()
-                .filter(|x| f.iter().any(|y| y == x))
-                .collect(),
-        };
-        out.push((a.name.clone(), anim, formats));
+        out.push((a.name.clone(), anim, animation_formats(a)));
     }
     Ok(out)
 }

@@ -97,8 +97,8 @@ pub struct ScenarioFile {
     pub animation: Vec<AnimationSpec>,
 }
 
-/// An animation of one variant's run: `NAME.gif` and `NAME.html` beside the results (see
-/// [`crate::animate`]).
+/// An animation of one variant's run: `NAME.gif` and `NAME.html` (and `NAME.svg` if asked) beside the
+/// results (see [`crate::animate`]).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AnimationSpec {
@@ -116,7 +116,7 @@ pub struct AnimationSpec {
     /// `[width, height]` in pixels (default 640 × 480).
     #[serde(default)]
     pub size: Option<[u32; 2]>,
-    /// Which files: `"gif"`, `"html"` (default both).
+    /// Which files: `"gif"`, `"html"`, `"svg"` (default `["gif", "html"]`).
     #[serde(default)]
     pub formats: Option<Vec<String>>,
 }
@@ -1202,10 +1202,10 @@ fn check_animation(
         other => err("", other.to_string()),
     })?;
     for f in a.formats.iter().flatten() {
-        if !matches!(f.as_str(), "gif" | "html") {
+        if !crate::runner::ANIMATION_FORMATS.contains(&f.as_str()) {
             return Err(err(
                 "formats",
-                format!("unknown format {f:?}: use \"gif\" or \"html\""),
+                format!("unknown format {f:?}: use \"gif\", \"html\" or \"svg\""),
             ));
         }
     }

@@ -105,6 +105,16 @@ fn names_that_collide_on_disk_are_refused_naming_both() {
     let e = err(&with(&anim("../a")));
     assert_has(&e, &["animation[0].name", "'/'"]);
     assert!(load(&with(&format!("{}{}", anim("a"), anim("b")))).is_ok());
+    // an animation written as SVG may not share its name with a plot, which writes NAME.svg too;
+    // as GIF and HTML only, it may
+    let svg_anim = |name: &str| format!("{}formats = [\"gif\", \"svg\"]\n", anim(name));
+    let e = err(&with(&format!("{}{}", plot("p"), svg_anim("p"))));
+    assert_has(&e, &["animation[0].name", "plot[0].name", "p.svg"]);
+    assert!(load(&with(&format!("{}{}", plot("p"), anim("p")))).is_ok());
+    assert!(load(&with(&format!("{}{}", plot("p"), svg_anim("q")))).is_ok());
+    // and a format tiptoe does not write is named
+    let e = err(&with(&format!("{}formats = [\"mp4\"]\n", anim("a"))));
+    assert_has(&e, &["animation[0].formats", "mp4", "svg"]);
 }
 
 #[test]
