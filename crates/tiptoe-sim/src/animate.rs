@@ -14,9 +14,9 @@
 //!
 //! Real time by default: frame k shows simulated time t₀ + k · speed · Δ, and each frame stays on screen
 //! for Δ. A GIF counts frame delays in hundredths of a second, so Δ is 1/fps rounded to a whole number
-//! of centiseconds (25 fps is exactly 4 cs; 30 fps becomes 3 cs, i.e. 33.3 fps), and both formats use the
-//! same Δ ([`Animation::frame_interval`]). A run of duration T gives ⌊T / (speed · Δ)⌋ + 1 frames,
-//! and plays in that many times Δ (for T = 10 s at 25 fps in real time, 251 frames in 10.04 s).
+//! of centiseconds (25 fps is exactly 4 cs; 30 fps becomes 3 cs, i.e. 33.3 fps), and all three formats
+//! use the same Δ ([`Animation::frame_interval`]). A run of duration T gives ⌊T / (speed · Δ)⌋ + 1
+//! frames, and plays in that many times Δ (T = 10 s at 25 fps in real time: 251 frames in 10.04 s).
 
 use std::path::{Path, PathBuf};
 
