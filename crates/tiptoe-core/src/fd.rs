@@ -43,25 +43,36 @@ pub fn forward_dynamics_from_h_and_c<'w>(
     crate::sizes::workspace("forward_dynamics", model, ws)?;
     crate::sizes::joint_slice("forward_dynamics", "tau", model, tau.len())?;
     let n = model.dof();
-    // H' = H without joint 0's row and column, into the lower triangle of `chol` (column-major
-    // slices: no index arithmetic per entry beyond the offsets)
     let (nb, h) = (n + 1, ws.H.as_slice());
-    let chol = ws.chol.as_mut_slice();
-    for j in 0..n {
-        chol[j + j * n..(j + 1) * n].copy_from_slice(&h[(j + 1) + (j + 1) * nb..(j + 2) * nb]);
-    }
     for (i, (qdd, tau)) in ws.qdd.iter_mut().zip(&tau[..n]).enumerate() {
         *qdd = tau - ws.C[i + 1];
     }
-    cholesky_solve_in_place(&mut ws.chol, ws.qdd.as_mut_slice()).map_err(|j| {
-        Error::InvalidState {
-            what: "H".into(),
-            reason: format!(
+    // the balancing robots of the paper have 2 to 4 joints: there the factorisation runs on arrays of
+    // a size known when compiling (unrolled, in registers), in the same order of operations as the
+    // general loops, so both give the same bits (tested below)
+    let (chol, qdd) = (ws.chol.as_mut_slice(), ws.qdd.as_mut_slice());
+    match n {
+        1 => cholesky_solve_fixed::<1>(h, chol, qdd),
+        2 => cholesky_solve_fixed::<2>(h, chol, qdd),
+        3 => cholesky_solve_fixed::<3>(h, chol, qdd),
+        4 => cholesky_solve_fixed::<4>(h, chol, qdd),
+        _ => {
+            // H' = H without joint 0's row and column, into the lower triangle of `chol`
+            // (column-major slices: no index arithmetic per entry beyond the offsets)
+            for j in 0..n {
+                chol[j + j * n..(j + 1) * n]
+                    .copy_from_slice(&h[(j + 1) + (j + 1) * nb..(j + 2) * nb]);
+            }
+            cholesky_solve_in_place(chol, qdd)
+        }
+    }
+    .map_err(|j| Error::InvalidState {
+        what: "H".into(),
+        reason: format!(
             "the inertia matrix is singular (not positive definite) at joint {j}, body {:?}: a \
              massless body, or one whose joint moves no mass (a massless leaf with a free joint)",
             model.names[j]
         ),
-        }
     })?;
     Ok(ws.qdd.as_slice())
 }
@@ -70,12 +81,9 @@ pub fn forward_dynamics_from_h_and_c<'w>(
 /// Errors with the joint number (1-based) at which `a` is found not positive definite. On the
 /// column-major entries (`a[(i, j)]` is `m[i + j n]`) with the columns as slices, so the inner sums
 /// run over contiguous memory without per-entry index checks.
-fn cholesky_solve_in_place(
-    a: &mut nalgebra::DMatrix<f64>,
-    b: &mut [f64],
-) -> std::result::Result<(), usize> {
+fn cholesky_solve_in_place(m: &mut [f64], b: &mut [f64]) -> std::result::Result<(), usize> {
     let n = b.len();
-    let m = &mut a.as_mut_slice()[..n * n];
+    let m = &mut m[..n * n];
     // row j of L to the left of the diagonal is l_jk = m[j + k n], k < j; column j below it m[i + j n]
     for j in 0..n {
         let mut d = m[j + j * n];
@@ -113,4 +121,112 @@ fn cholesky_solve_in_place(
         b[i] = s / col[i];
     }
     Ok(())
+}
+
+/// [`cholesky_solve_in_place`] for N joints, reading H' straight from the whole H (`h`, column-major,
+/// N + 1 rows) into an array (`m[j][i]` is the entry in row i, column j) and writing L into `chol`:
+/// the same operations in the same order, so the same bits.
+#[inline(always)]
+fn cholesky_solve_fixed<const N: usize>(
+    h: &[f64],
+    chol: &mut [f64],
+    b: &mut [f64],
+) -> std::result::Result<(), usize> {
+    let nb = N + 1;
+    let h = &h[..nb * nb];
+    let mut m = [[0.0; N]; N];
+    for (j, col) in m.iter_mut().enumerate() {
+        col[j..].copy_from_slice(&h[(j + 1) + (j + 1) * nb..(j + 2) * nb]);
+    }
+    let b: &mut [f64; N] = (&mut b[..N]).try_into().expect("N entries");
+    for j in 0..N {
+        let mut d = m[j][j];
+        for k in 0..j {
+            let l = m[k][j];
+            d -= l * l;
+        }
+        if d.is_nan() || d <= 0.0 {
+            return Err(j + 1);
+        }
+        let d = d.sqrt();
+        m[j][j] = d;
+        for i in j + 1..N {
+            let mut s = m[j][i];
+            for k in 0..j {
+                s -= m[k][i] * m[k][j];
+            }
+            m[j][i] = s / d;
+        }
+    }
+    for i in 0..N {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= m[k][i] * b[k];
+        }
+        b[i] = s / m[i][i];
+    }
+    for i in (0..N).rev() {
+        let mut s = b[i];
+        for k in i + 1..N {
+            s -= m[i][k] * b[k];
+        }
+        b[i] = s / m[i][i];
+    }
+    for (j, col) in m.iter().enumerate() {
+        chol[j * N + j..(j + 1) * N].copy_from_slice(&col[j..]);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// The fixed-size factorisation gives the general one's bits, and fails at the same joint.
+    #[test]
+    fn fixed_sizes_equal_the_general_loops_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for trial in 0..2000 {
+            let n = 1 + trial % 4;
+            let nb = n + 1;
+            // H = A Aᵀ (+ a diagonal), joint 0's row and column filled with junk that must be ignored
+            let a: Vec<f64> = (0..nb * nb).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut h = vec![0.0; nb * nb];
+            for i in 0..nb {
+                for j in 0..nb {
+                    h[i + j * nb] = (0..nb).map(|k| a[i + k * nb] * a[j + k * nb]).sum::<f64>();
+                }
+                h[i + i * nb] += if trial % 50 == 0 { -10.0 } else { 1e-3 };
+            }
+            let rhs: Vec<f64> = (0..n).map(|_| rng.random_range(-5.0..5.0)).collect();
+            let mut general = vec![0.0; n * n];
+            for j in 0..n {
+                for i in j..n {
+                    general[i + j * n] = h[(i + 1) + (j + 1) * nb];
+                }
+            }
+            let mut x_general = rhs.clone();
+            let r_general = cholesky_solve_in_place(&mut general, &mut x_general);
+            let mut chol = vec![0.0; n * n];
+            let mut x_fixed = rhs.clone();
+            let r_fixed = match n {
+                1 => cholesky_solve_fixed::<1>(&h, &mut chol, &mut x_fixed),
+                2 => cholesky_solve_fixed::<2>(&h, &mut chol, &mut x_fixed),
+                3 => cholesky_solve_fixed::<3>(&h, &mut chol, &mut x_fixed),
+                _ => cholesky_solve_fixed::<4>(&h, &mut chol, &mut x_fixed),
+            };
+            assert_eq!(r_general, r_fixed, "trial {trial}");
+            if r_general.is_ok() {
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&x_general), bits(&x_fixed), "trial {trial}: x");
+                for j in 0..n {
+                    for i in j..n {
+                        let (g, f) = (general[i + j * n], chol[i + j * n]);
+                        assert_eq!(g.to_bits(), f.to_bits(), "trial {trial}: L[{i},{j}]");
+                    }
+                }
+            }
+        }
+    }
 }
