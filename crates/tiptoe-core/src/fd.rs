@@ -32,7 +32,8 @@ pub fn forward_dynamics<'w>(
 /// q̈1..q̈n for joint forces `tau` (τ1..τn) from the H and C already in `ws` (by [`h_and_c`] at the
 /// state in question), into `ws.qdd`: the second half of [`forward_dynamics`], for a caller that has
 /// H and C of this state already (a simulator that computed them once for the plant and a controller
-/// with the robot's model). Reads only `ws.H` and `ws.C`; writes `ws.chol` and `ws.qdd`.
+/// with the robot's model). Reads only `ws.H` and `ws.C`; writes `ws.chol` (the factors of H') and
+/// `ws.qdd`.
 ///
 /// Errors: `tau` without n entries or a workspace of another model; H not positive definite.
 pub fn forward_dynamics_from_h_and_c<'w>(
@@ -47,15 +48,14 @@ pub fn forward_dynamics_from_h_and_c<'w>(
     for (i, (qdd, tau)) in ws.qdd.iter_mut().zip(&tau[..n]).enumerate() {
         *qdd = tau - ws.C[i + 1];
     }
-    // the balancing robots of the paper have 2 to 4 joints: there the factorisation runs on arrays of
-    // a size known when compiling (unrolled, in registers), in the same order of operations as the
-    // general loops, so both give the same bits (tested below)
+    // the balancing robots of the paper have 2 to 4 joints: there H' = L D Lᵀ on arrays of a size
+    // known when compiling (unrolled, in registers), with no square roots and one division per joint
     let (chol, qdd) = (ws.chol.as_mut_slice(), ws.qdd.as_mut_slice());
     match n {
-        1 => cholesky_solve_fixed::<1>(h, chol, qdd),
-        2 => cholesky_solve_fixed::<2>(h, chol, qdd),
-        3 => cholesky_solve_fixed::<3>(h, chol, qdd),
-        4 => cholesky_solve_fixed::<4>(h, chol, qdd),
+        1 => ldlt_solve_fixed::<1>(h, chol, qdd),
+        2 => ldlt_solve_fixed::<2>(h, chol, qdd),
+        3 => ldlt_solve_fixed::<3>(h, chol, qdd),
+        4 => ldlt_solve_fixed::<4>(h, chol, qdd),
         _ => {
             // H' = H without joint 0's row and column, into the lower triangle of `chol`
             // (column-major slices: no index arithmetic per entry beyond the offsets)
@@ -123,11 +123,18 @@ fn cholesky_solve_in_place(m: &mut [f64], b: &mut [f64]) -> std::result::Result<
     Ok(())
 }
 
-/// [`cholesky_solve_in_place`] for N joints, reading H' straight from the whole H (`h`, column-major,
-/// N + 1 rows) into an array (`m[j][i]` is the entry in row i, column j) and writing L into `chol`:
-/// the same operations in the same order, so the same bits.
+/// H' x = b for N joints by H' = L D Lᵀ (L unit lower triangular, D diagonal), reading H' straight
+/// from the whole H (`h`, column-major, N + 1 rows) into an array (`m[j][i]` is the entry in row i,
+/// column j) and writing the factors into `chol` (D on the diagonal, L below it). Unlike the
+/// Cholesky factor, this needs no square root and one division per joint (each pivot's reciprocal):
+/// on the balancing robots' 2-4 joints the solve is a chain of dependent square roots and divisions,
+/// and this one is about half as long. Both factorisations are backward stable for a symmetric
+/// positive definite H' (Higham, *Accuracy and Stability of Numerical Algorithms*, §10.1 and §10.4),
+/// and both find the same pivot d_j ≤ 0 where H' is not positive definite (Cholesky's d_j before its
+/// root is LDLᵀ's pivot); tested against [`cholesky_solve_in_place`] below.
 #[inline(always)]
-fn cholesky_solve_fixed<const N: usize>(
+#[allow(clippy::needless_range_loop)] // the indices of the formulas, as in the general loops
+fn ldlt_solve_fixed<const N: usize>(
     h: &[f64],
     chol: &mut [f64],
     b: &mut [f64],
@@ -139,38 +146,44 @@ fn cholesky_solve_fixed<const N: usize>(
         col[j..].copy_from_slice(&h[(j + 1) + (j + 1) * nb..(j + 2) * nb]);
     }
     let b: &mut [f64; N] = (&mut b[..N]).try_into().expect("N entries");
+    // column j: d_j = a_jj - Σ_k l_jk w_jk with w_jk = l_jk d_k, then l_ij = (a_ij - Σ_k l_ik w_jk) / d_j
+    let mut r = [0.0; N]; // 1/d_j
     for j in 0..N {
+        let mut w = [0.0; N];
+        for k in 0..j {
+            w[k] = m[k][j] * m[k][k];
+        }
         let mut d = m[j][j];
         for k in 0..j {
-            let l = m[k][j];
-            d -= l * l;
+            d -= m[k][j] * w[k];
         }
         if d.is_nan() || d <= 0.0 {
             return Err(j + 1);
         }
-        let d = d.sqrt();
         m[j][j] = d;
+        r[j] = 1.0 / d;
         for i in j + 1..N {
             let mut s = m[j][i];
             for k in 0..j {
-                s -= m[k][i] * m[k][j];
+                s -= m[k][i] * w[k];
             }
-            m[j][i] = s / d;
+            m[j][i] = s * r[j];
         }
     }
+    // L y = b, then x = L⁻ᵀ D⁻¹ y
     for i in 0..N {
         let mut s = b[i];
         for k in 0..i {
             s -= m[k][i] * b[k];
         }
-        b[i] = s / m[i][i];
+        b[i] = s;
     }
     for i in (0..N).rev() {
-        let mut s = b[i];
+        let mut s = b[i] * r[i];
         for k in i + 1..N {
             s -= m[i][k] * b[k];
         }
-        b[i] = s / m[i][i];
+        b[i] = s;
     }
     for (j, col) in m.iter().enumerate() {
         chol[j * N + j..(j + 1) * N].copy_from_slice(&col[j..]);
@@ -183,9 +196,10 @@ mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
 
-    /// The fixed-size factorisation gives the general one's bits, and fails at the same joint.
+    /// The fixed-size LDLᵀ solve agrees with the general Cholesky solve to rounding (relative to the
+    /// solution's size times H's condition number), and fails at the same joint.
     #[test]
-    fn fixed_sizes_equal_the_general_loops_bit_for_bit() {
+    fn fixed_sizes_agree_with_the_general_cholesky() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         for trial in 0..2000 {
             let n = 1 + trial % 4;
@@ -211,20 +225,38 @@ mod tests {
             let mut chol = vec![0.0; n * n];
             let mut x_fixed = rhs.clone();
             let r_fixed = match n {
-                1 => cholesky_solve_fixed::<1>(&h, &mut chol, &mut x_fixed),
-                2 => cholesky_solve_fixed::<2>(&h, &mut chol, &mut x_fixed),
-                3 => cholesky_solve_fixed::<3>(&h, &mut chol, &mut x_fixed),
-                _ => cholesky_solve_fixed::<4>(&h, &mut chol, &mut x_fixed),
+                1 => ldlt_solve_fixed::<1>(&h, &mut chol, &mut x_fixed),
+                2 => ldlt_solve_fixed::<2>(&h, &mut chol, &mut x_fixed),
+                3 => ldlt_solve_fixed::<3>(&h, &mut chol, &mut x_fixed),
+                _ => ldlt_solve_fixed::<4>(&h, &mut chol, &mut x_fixed),
             };
             assert_eq!(r_general, r_fixed, "trial {trial}");
             if r_general.is_ok() {
-                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&x_general), bits(&x_fixed), "trial {trial}: x");
-                for j in 0..n {
-                    for i in j..n {
-                        let (g, f) = (general[i + j * n], chol[i + j * n]);
-                        assert_eq!(g.to_bits(), f.to_bits(), "trial {trial}: L[{i},{j}]");
-                    }
+                // H' = A' A'ᵀ + δ I: its condition number is at most (|A'|_F² + δ)/δ
+                let frob2: f64 = (1..nb)
+                    .flat_map(|i| (0..nb).map(move |k| (i, k)))
+                    .map(|(i, k)| a[i + k * nb] * a[i + k * nb])
+                    .sum();
+                let cond = (frob2 + 1e-3) / 1e-3;
+                let size = x_general.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                for (g, f) in x_general.iter().zip(&x_fixed) {
+                    assert!(
+                        (g - f).abs() <= 16.0 * f64::EPSILON * cond * size,
+                        "trial {trial}: {g} against {f} (condition number {cond:.3e})"
+                    );
+                }
+                // and x solves H' x = b to rounding: a backward-stable solve leaves a residual of
+                // at most a small multiple of n ε |H'|∞ |x|∞ (Higham §10.1)
+                let h_norm = (0..n)
+                    .map(|i| (0..n).map(|j| h[(i + 1) + (j + 1) * nb].abs()).sum::<f64>())
+                    .fold(0.0f64, f64::max);
+                let x_norm = x_fixed.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                for i in 0..n {
+                    let hx: f64 = (0..n).map(|j| h[(i + 1) + (j + 1) * nb] * x_fixed[j]).sum();
+                    assert!(
+                        (hx - rhs[i]).abs() <= 8.0 * n as f64 * f64::EPSILON * h_norm * x_norm,
+                        "trial {trial}: residual of row {i}"
+                    );
                 }
             }
         }
