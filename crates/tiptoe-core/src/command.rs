@@ -80,9 +80,19 @@ impl Piece {
 
     /// The piece's value and derivatives at local time τ = t - t_k (s).
     pub fn eval_local(&self, tau: f64) -> Derivs {
+        let phase = if self.A != 0.0 {
+            (self.omega * tau + self.phi).sin_cos()
+        } else {
+            (0.0, 1.0)
+        };
+        self.eval_local_with(tau, phase)
+    }
+
+    /// [`Piece::eval_local`] given the sine and cosine of the sinusoid's phase ωτ + φ (ignored without
+    /// a sinusoid), for a caller that needs them too (the exact filter).
+    pub(crate) fn eval_local_with(&self, tau: f64, (s, c): (f64, f64)) -> Derivs {
         let mut d = poly_derivs(&self.coefficients, tau);
         if self.A != 0.0 {
-            let (s, c) = (self.omega * tau + self.phi).sin_cos();
             let (A, w) = (self.A, self.omega);
             d.q += A * s;
             d.qd += A * w * c;

@@ -57,8 +57,8 @@ fn homogeneous(K: f64, t: f64, t_ref: f64, Tc: f64) -> Derivs {
 /// the complement 1 - e^{-x} Σ_{i≤j} x^i/i! otherwise (then γ ≥ ~1/2, so at most a digit is lost).
 /// u = ∞ gives Tc^j j!. `decay` is e^{-u/Tc}, computed once by the caller for every j. For j = 0,
 /// I_0 = 1 - e^{-x} = -expm1(-x), exact to rounding at any x.
-fn kernel_moment(j: usize, u: f64, Tc: f64, decay: f64) -> f64 {
-    let x = u / Tc;
+fn kernel_moment(j: usize, u: f64, Tc: f64, inv_Tc: f64, decay: f64) -> f64 {
+    let x = u * inv_Tc;
     let jf = j as f64;
     if x.is_infinite() {
         return (1..=j).fold(1.0, |acc, i| acc * Tc * i as f64);
@@ -108,30 +108,40 @@ struct FilterPiece {
     Pc: f64,
     /// q_f(t_next) from the later piece (unused for the last piece).
     q_next: f64,
+    /// The sinusoid's particular solution at the piece's end (0 on the last piece).
+    end_particular: f64,
 }
 
 impl FilterPiece {
-    /// The command on this piece at local time τ.
-    fn command(&self, tau: f64) -> Derivs {
-        self.piece.eval_local(tau)
+    /// sin and cos of the sinusoid's phase ωτ + φ at local time τ ((0, 1) without a sinusoid): computed
+    /// once per evaluation for both the command and the filtered command.
+    fn phase(&self, tau: f64) -> (f64, f64) {
+        if self.piece.A == 0.0 {
+            return (0.0, 1.0);
+        }
+        (self.piece.omega * tau + self.piece.phi).sin_cos()
     }
 
-    /// The sinusoid's bounded particular solution at local time τ.
-    fn sine_particular(&self, tau: f64) -> f64 {
+    /// The command on this piece at local time τ, given [`FilterPiece::phase`] there.
+    fn command(&self, tau: f64, phase: (f64, f64)) -> Derivs {
+        self.piece.eval_local_with(tau, phase)
+    }
+
+    /// The sinusoid's bounded particular solution, given the phase's sine and cosine.
+    fn sine_particular(&self, (s, c): (f64, f64)) -> f64 {
         if self.Ps == 0.0 && self.Pc == 0.0 {
             return 0.0;
         }
-        let (s, c) = (self.piece.omega * tau + self.piece.phi).sin_cos();
         self.Ps * s + self.Pc * c
     }
 
-    /// q_f at local time τ (see [`ExactFilter`]).
-    fn value(&self, tau: f64, Tc: f64) -> f64 {
+    /// q_f at local time τ (see [`ExactFilter`]), given [`FilterPiece::phase`] there.
+    fn value(&self, tau: f64, Tc: f64, inv_Tc: f64, phase: (f64, f64)) -> f64 {
         let u = self.t_next - self.t - tau; // time left on the piece (∞ on the last)
         let c = &self.piece.coefficients;
         let n = c.len();
         // e^{-u/Tc}: 0 on the last piece
-        let decay = (-u / Tc).exp();
+        let decay = (-u * inv_Tc).exp();
         // Polynomial part: Σ_j a_j I_j(u), a_j = p^(j)(τ)/j! = Σ_{m} C(m+j, j) c_{m+j} τ^m by Horner.
         let mut poly = 0.0;
         for j in 0..n {
@@ -145,14 +155,13 @@ impl FilterPiece {
                 }
             }
             if a != 0.0 {
-                poly += a * kernel_moment(j, u, Tc, decay);
+                poly += a * kernel_moment(j, u, Tc, inv_Tc, decay);
             }
         }
         if u.is_infinite() {
-            return poly + self.sine_particular(tau);
+            return poly + self.sine_particular(phase);
         }
-        poly + self.sine_particular(tau) - decay * self.sine_particular(tau + u)
-            + decay * self.q_next
+        poly + self.sine_particular(phase) - decay * self.end_particular + decay * self.q_next
     }
 }
 
@@ -174,10 +183,42 @@ impl FilterPiece {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExactFilter {
     Tc: f64,
+    /// 1/Tc (1/s).
+    inv_Tc: f64,
     initial: f64,
     /// Coefficient of exp((t - t_0)/Tc) before the first piece.
     K0: f64,
     pieces: Vec<FilterPiece>,
+    /// The piece of the last evaluation: a simulation or a control loop evaluates at times close
+    /// together, so the piece of the next is this one or the next (checked, else a binary search).
+    hint: PieceHint,
+}
+
+/// The index of a piece, remembered between evaluations of an [`ExactFilter`] (which stay `&self`
+/// and give the same values whatever it holds); not part of the filter's value, so every hint
+/// compares equal, and a clone starts from the original's.
+#[derive(Debug, Default)]
+struct PieceHint(std::sync::atomic::AtomicUsize);
+
+impl PieceHint {
+    fn get(&self) -> usize {
+        self.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
+    fn set(&self, k: usize) {
+        self.0.store(k, std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+impl Clone for PieceHint {
+    fn clone(&self) -> Self {
+        PieceHint(self.get().into())
+    }
+}
+
+impl PartialEq for PieceHint {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl ExactFilter {
@@ -192,29 +233,37 @@ impl ExactFilter {
         for (k, p) in src.iter().enumerate() {
             let wT = p.omega * Tc;
             let g = p.A / (1.0 + wT * wT);
-            pieces.push(FilterPiece {
+            let mut fp = FilterPiece {
                 piece: p.clone(),
                 t: p.t,
                 t_next: src.get(k + 1).map_or(f64::INFINITY, |n| n.t),
                 Ps: g,
                 Pc: g * wT,
                 q_next: 0.0,
-            });
+                end_particular: 0.0,
+            };
+            if fp.t_next.is_finite() {
+                fp.end_particular = fp.sine_particular(fp.phase(fp.t_next - fp.t));
+            }
+            pieces.push(fp);
         }
+        let inv_Tc = 1.0 / Tc;
         // Backward pass: q_f at the start of piece k+1 is q_next of piece k.
         let mut q_start = None::<f64>;
         for fp in pieces.iter_mut().rev() {
             if let Some(q) = q_start {
                 fp.q_next = q;
             }
-            q_start = Some(fp.value(0.0, Tc));
+            q_start = Some(fp.value(0.0, Tc, inv_Tc, fp.phase(0.0)));
         }
         let K0 = q_start.map_or(0.0, |q0| q0 - command.initial());
         Ok(ExactFilter {
             Tc,
+            inv_Tc,
             initial: command.initial(),
             K0,
             pieces,
+            hint: PieceHint::default(),
         })
     }
 
@@ -237,7 +286,7 @@ impl ExactFilter {
         if t.is_nan() {
             return Derivs::NAN;
         }
-        match self.pieces.partition_point(|p| p.t <= t).checked_sub(1) {
+        match self.piece_at(t) {
             None => {
                 let t0 = self.pieces.first().map_or(0.0, |p| p.t);
                 Derivs::constant(self.initial).plus(homogeneous(self.K0, t, t0, self.Tc))
@@ -245,14 +294,33 @@ impl ExactFilter {
             Some(k) => {
                 let p = &self.pieces[k];
                 let tau = t - p.t;
-                let q = p.value(tau, self.Tc);
-                let qc = p.command(tau);
-                let qd = (q - qc.q) / self.Tc;
-                let qdd = (qd - qc.qd) / self.Tc;
-                let qddd = (qdd - qc.qdd) / self.Tc;
+                let phase = p.phase(tau);
+                let q = p.value(tau, self.Tc, self.inv_Tc, phase);
+                let qc = p.command(tau, phase);
+                let qd = (q - qc.q) * self.inv_Tc;
+                let qdd = (qd - qc.qd) * self.inv_Tc;
+                let qddd = (qdd - qc.qdd) * self.inv_Tc;
                 Derivs { q, qd, qdd, qddd }
             }
         }
+    }
+
+    /// The last piece starting at or before `t` (`None` before the first): the hint's piece or the
+    /// next where `t` falls in them, else by binary search.
+    fn piece_at(&self, t: f64) -> Option<usize> {
+        let h = self.hint.get();
+        let within = |k: usize| self.pieces.get(k).is_some_and(|p| p.t <= t && t < p.t_next);
+        let k = if within(h) {
+            Some(h)
+        } else if within(h + 1) {
+            Some(h + 1)
+        } else {
+            self.pieces.partition_point(|p| p.t <= t).checked_sub(1)
+        };
+        if let Some(k) = k {
+            self.hint.set(k);
+        }
+        k
     }
 }
 
