@@ -86,6 +86,9 @@ pub const MAX_PREVIEW_SAMPLES: usize = 50_000_000;
 pub struct PreviewFilter {
     dt: f64,
     Tc: f64,
+    /// 1/Tc (1/s): the output's derivatives are a chain of three products by it, where divisions
+    /// would be the longest part of a tick's filter update.
+    inv_Tc: f64,
     /// Number of sample intervals in the window.
     N: usize,
     /// Chunk length.
@@ -223,6 +226,7 @@ impl PreviewFilter {
         Ok(PreviewFilter {
             dt,
             Tc,
+            inv_Tc: 1.0 / Tc,
             N,
             B,
             rho,
@@ -325,12 +329,12 @@ impl PreviewFilter {
             + self.pow[self.cb * self.B - n] * self.A_b
             + self.pow[self.N] * self.xs(n + self.N);
         let x0 = self.xs(n);
-        let qd = (qf - x0) / self.Tc;
+        let qd = (qf - x0) * self.inv_Tc;
         // Right limits (a tick on a command's breakpoint sees the new segment): q̇_c and q̈_c by one-sided
         // differences of the current and later samples (`forward_derivs`).
         let (qcd, qcdd) = forward_derivs(self.dt, self.N, |j| self.xs(n + j));
-        let qdd = (qd - qcd) / self.Tc;
-        let qddd = (qdd - qcdd) / self.Tc;
+        let qdd = (qd - qcd) * self.inv_Tc;
+        let qddd = (qdd - qcdd) * self.inv_Tc;
         self.out = Derivs {
             q: qf,
             qd,
