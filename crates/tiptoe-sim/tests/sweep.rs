@@ -282,3 +282,103 @@ fn the_studies_in_sweeps_are_valid() {
     }
     assert!(n >= 3, "the three studies of the paper");
 }
+
+/// A scenario's own `[[metric]]` tables are columns of its sweep, measured on the runs of their
+/// variants only and in their unit (`scale`), with the values a run of the scenario gives; so are its
+/// `[[paper]]` claims, in their unit too.
+#[test]
+fn the_scenarios_own_metrics_are_columns() {
+    let t = TempDir::new("own-metrics");
+    std::fs::create_dir_all(&t.0).unwrap();
+    let flywheel = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models/flywheel.toml");
+    let file = t.join("own.toml");
+    std::fs::write(
+        &file,
+        format!(
+            r#"name = "own-metrics"
+model = "{}"
+[time]
+start = 0.0
+end = 1.5
+[controller]
+poles = "-1/Tc,-20,-20,-20"
+zeros = "-20,-20"
+[initial]
+balanced = true
+[[command]]
+coordinate = "y2"
+segments = [{{ type = "step", at = 0.2, to = 0.1 }}]
+[[variant]]
+label = "fast"
+[[variant]]
+label = "slow"
+set.controller = {{ poles = "-1/Tc,-8,-8,-8", zeros = "-8,-8" }}
+[[metric]]
+name = "peak_q2"
+metric = {{ kind = "peak-abs", signal = "q2", from = 0.2, to = 1.5 }}
+unit = "rad"
+[[metric]]
+name = "settling_ms"
+metric = {{ kind = "settle", signal = "q2", from = 0.2, target = 0.1, band = 0.002 }}
+scale = 1000
+unit = "ms"
+variants = ["slow"]
+[[paper]]
+quantity = "settling time of the slow gains"
+paper = "not stated"
+metric = {{ kind = "settle", signal = "q2", from = 0.2, target = 0.1, band = 0.002 }}
+variant = "slow"
+scale = 1000
+unit = "ms"
+"#,
+            flywheel.display()
+        ),
+    )
+    .unwrap();
+    let table = SweepTable {
+        scenario: file.clone(),
+        samples: Some(1),
+        ..Default::default()
+    };
+    let vary = [Param::parse(r#"variant="fast","slow""#).unwrap()];
+    let s = Sweep::prepare(SweepDef::new(table, &vary, &[]).unwrap()).unwrap();
+    let meta = sweep::Meta::of(&s);
+    let column = |name: &str| {
+        meta.metrics
+            .iter()
+            .position(|m| m.name == name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+    };
+    let (peak, settle) = (column("peak_q2"), column("settling_ms"));
+    let claim = column("paper_settling_time_of_the_slow_gains");
+    assert_eq!(meta.metrics[settle].unit, "ms");
+    let rows = sweep::run_in_memory(&s, 1).unwrap();
+    assert_eq!(rows.len(), 2);
+    // the same numbers, bit for bit, from runs of the scenario's variants
+    let set = tiptoe_sim::scenario::ScenarioSet::load(&file).unwrap();
+    let runs: Vec<_> = set
+        .variants
+        .iter()
+        .map(|v| tiptoe_sim::sim::run(v, |_| {}).unwrap())
+        .collect();
+    let measure = |variant: usize, name: &str| {
+        let m = set.base.metric.iter().find(|m| m.name == name).unwrap();
+        let r = &runs[variant];
+        let info = tiptoe_sim::metrics::RunInfo {
+            fell_at: r.outcome.end_time(),
+            outcome: format!("{:?}", r.outcome),
+        };
+        tiptoe_sim::metrics::evaluate(&m.metric, &r.trajectory, &info).unwrap()
+            * m.scale.unwrap_or(1.0)
+    };
+    assert_eq!(rows[0].metrics[peak], Some(measure(0, "peak_q2")));
+    assert_eq!(rows[1].metrics[peak], Some(measure(1, "peak_q2")));
+    assert_ne!(rows[0].metrics[peak], rows[1].metrics[peak]);
+    // on "slow" only, in ms
+    assert_eq!(rows[0].metrics[settle], None);
+    let ms = rows[1].metrics[settle].unwrap();
+    assert_eq!(ms, measure(1, "settling_ms"));
+    assert!(ms > 10.0 && ms < 1500.0, "settling {ms} ms");
+    assert_eq!(rows[0].metrics[claim], None);
+    assert_eq!(rows[1].metrics[claim], Some(ms));
+}

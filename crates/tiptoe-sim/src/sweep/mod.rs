@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::metrics::{evaluate, Metric, RunInfo};
-use crate::scenario::{PaperClaim, ScenarioError, ScenarioSource};
+use crate::scenario::{ScenarioError, ScenarioSource};
 use crate::sim::{Outcome, RunResult};
 use crate::trajectory::Trajectory;
 pub use spec::{Param, RunPoint, Shard, SweepDef, SweepOptions, SweepTable, Values};
@@ -113,11 +113,47 @@ pub enum MetricSource {
     Claim {
         /// The claim's variant (None: the first).
         variant: Option<String>,
+        /// The claim's several variants (measured on each run of one of them), if it has them.
+        #[serde(default)]
+        variants: Vec<String>,
         /// How it is measured.
         metric: Metric,
+        /// Factor from the metric's SI value to the column's unit (the claim's `scale`; none: 1).
+        #[serde(default)]
+        scale: Option<f64>,
+    },
+    /// A `[[metric]]` of the scenario, on the runs of its variants (every run if it names none).
+    Scenario {
+        /// The variants it is measured on (empty: every one).
+        variants: Vec<String>,
+        /// How it is measured.
+        metric: Metric,
+        /// Factor from the metric's SI value to the column's unit (none: 1).
+        scale: Option<f64>,
     },
     /// A metric of the `[sweep]` table, on every run.
     Sweep(Metric),
+}
+
+impl MetricSource {
+    /// Whether a run of the variant `label` is measured (`first`: the scenario's first variant's label).
+    fn measures(&self, label: &str, first: &str) -> bool {
+        match self {
+            MetricSource::Summary(_) | MetricSource::Sweep(_) => true,
+            MetricSource::Claim {
+                variant, variants, ..
+            } => {
+                if variants.is_empty() {
+                    variant.as_deref().unwrap_or(first) == label
+                } else {
+                    variants.iter().any(|v| v == label)
+                }
+            }
+            MetricSource::Scenario { variants, .. } => {
+                variants.is_empty() || variants.iter().any(|v| v == label)
+            }
+        }
+    }
 }
 
 /// One metric column.
@@ -253,21 +289,42 @@ impl Sweep {
             .map_err(scen(String::new()))?;
         let base_seed = base.spec.sensors.seed;
         let mut metrics: Vec<MetricColumn> = summary_columns(&base);
-        let applies = |c: &PaperClaim| {
-            let l = c.variant.clone().unwrap_or_else(|| labels[0].clone());
+        // a claim or a [[metric]] becomes a column if it measures a variant the sweep runs
+        let first = labels[0].clone();
+        let runs = |m: &MetricSource| {
             used.iter()
-                .any(|u| u.clone().unwrap_or_else(|| labels[0].clone()) == l)
+                .any(|u| m.measures(u.as_deref().unwrap_or(&first), &first))
         };
-        for c in source.base.paper.iter().filter(|c| applies(c)) {
-            metrics.push(MetricColumn {
-                name: format!("paper_{}", slug(&c.quantity, 32)),
-                description: c.quantity.clone(),
-                unit: c.unit.clone(),
-                source: MetricSource::Claim {
-                    variant: c.variant.clone(),
-                    metric: c.metric.clone(),
-                },
-            });
+        for c in &source.base.paper {
+            let m = MetricSource::Claim {
+                variant: c.variant.clone(),
+                variants: c.variants.clone(),
+                metric: c.metric.clone(),
+                scale: c.scale,
+            };
+            if runs(&m) {
+                metrics.push(MetricColumn {
+                    name: format!("paper_{}", slug(&c.quantity, 32)),
+                    description: c.quantity.clone(),
+                    unit: c.unit.clone(),
+                    source: m,
+                });
+            }
+        }
+        for u in &source.base.metric {
+            let m = MetricSource::Scenario {
+                variants: u.variants.clone(),
+                metric: u.metric.clone(),
+                scale: u.scale,
+            };
+            if runs(&m) {
+                metrics.push(MetricColumn {
+                    name: u.name.clone(),
+                    description: u.description.clone().unwrap_or_else(|| u.metric.describe()),
+                    unit: u.unit.clone(),
+                    source: m,
+                });
+            }
         }
         for m in &def.metrics {
             metrics.push(MetricColumn {
@@ -381,12 +438,13 @@ impl Sweep {
             .iter()
             .map(|m| match &m.source {
                 MetricSource::Summary(k) => summary[k].as_f64().and_then(finite),
-                MetricSource::Claim { variant, metric } => {
-                    let theirs = variant.as_deref().unwrap_or(self.labels[0].as_str());
-                    if theirs != label {
+                MetricSource::Claim { metric, scale, .. }
+                | MetricSource::Scenario { metric, scale, .. } => {
+                    if !m.source.measures(label, &self.labels[0]) {
                         return None;
                     }
-                    evaluate(metric, &r.trajectory, &info).ok().and_then(finite)
+                    let v = evaluate(metric, &r.trajectory, &info).ok()?;
+                    finite(v * scale.unwrap_or(1.0))
                 }
                 MetricSource::Sweep(metric) => {
                     evaluate(metric, &r.trajectory, &info).ok().and_then(finite)
