@@ -325,9 +325,10 @@ impl Balance {
             px += ws.F[k + 2].0[1] * w;
             py += ws.F[k + 2].0[2] * w;
         }
-        let (cxd, cyd) = (px / self.m, py / self.m);
+        // ċ = p/m, and the angular velocity of c about the support point is (c_x ċ_y - c_y ċ_x)/|c|²:
+        // one division (of a chain of three in a tick's balance model)
         let r2 = self.cx * self.cx + self.cy * self.cy;
-        (self.cx * cyd - self.cy * cxd) / r2
+        (self.cx * py - self.cy * px) / (self.m * r2)
     }
 }
 
