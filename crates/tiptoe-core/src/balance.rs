@@ -247,12 +247,11 @@ impl Balance {
         let H = |r: usize, j: usize| S[r].dot(F[j]);
         let n = model.dof();
         let g = model.gravity;
-        let m = ws.IC[0].m;
-        let sp = support_point(model);
+        let (m, cx, cy) = mass_and_com(model, ws);
         self.m = m;
         self.g = g;
-        self.cx = ws.IC[0].h[0] / m - sp[0];
-        self.cy = ws.IC[0].h[1] / m - sp[1];
+        self.cx = cx;
+        self.cy = cy;
         // one pass over the rows for the momenta (L = H_1· q̇, p_0 = H_0· q̇) and for H02, H12 = H_0· W,
         // H_1· W (each sum in the order of j, as separate passes would add them)
         let (mut L, mut p0) = (0.0, 0.0);
@@ -275,14 +274,14 @@ impl Balance {
         self.H11 = h11;
         self.H02 = H02;
         self.H12 = H12;
-        let D = H12 * self.H01 - self.H11 * H02;
+        let (D, Gv) = d_and_velocity_gain(self.H01, self.H11, H02, H12, m);
         self.D = D;
         for (k, &j) in motion.y3_joints.iter().enumerate() {
             self.H03[k] = H(0, j);
             self.H13[k] = H(1, j);
             self.E[k] = self.H13[k] * self.H01 - self.H11 * self.H03[k];
         }
-        self.Gv = -D / (m * self.H11);
+        self.Gv = Gv;
         self.angular_velocity_gain = self.angular_gain(ws, motion);
         let scale = (H12 * self.H01).abs() + (self.H11 * H02).abs();
         // NaN (from a NaN state) counts as zero too
@@ -330,6 +329,44 @@ impl Balance {
         let r2 = self.cx * self.cx + self.cy * self.cy;
         (self.cx * py - self.cy * px) / (self.m * r2)
     }
+}
+
+/// The robot's mass m (kg) and its CoM relative to the support point, c_x and c_y (m), from the
+/// composite inertias in `ws` (after `composite_forces`, or any pass that computes them).
+fn mass_and_com(model: &Model, ws: &Workspace) -> (f64, f64, f64) {
+    let m = ws.IC[0].m;
+    let sp = support_point(model);
+    (m, ws.IC[0].h[0] / m - sp[0], ws.IC[0].h[1] / m - sp[1])
+}
+
+/// D = H12 H01 - H11 H02 (Eq 22's determinant) and Gv = -D/(m H11).
+fn d_and_velocity_gain(H01: f64, H11: f64, H02: f64, H12: f64, m: f64) -> (f64, f64) {
+    let D = H12 * H01 - H11 * H02;
+    (D, -D / (m * H11))
+}
+
+/// What a robot's log shows of the balance model of `motion`, without the rest of
+/// [`Balance::update`]: c_x and c_y (m, relative to the support point) and the velocity gain Gv
+/// (m/s per unit ẏ2), bit for bit `update`'s (also where the model does not exist). Reads the
+/// poses and composite inertias in `ws` (`position_kinematics`, then `composite_forces`). Panics if
+/// `motion` or `ws` is of another model.
+pub fn com_and_velocity_gain(
+    model: &Model,
+    ws: &Workspace,
+    motion: &BalanceMotion,
+) -> (f64, f64, f64) {
+    let n = model.dof();
+    let (m, cx, cy) = mass_and_com(model, ws);
+    let (S, F, W) = (&ws.S[..n + 1], &ws.F[..n + 1], &motion.W[..n - 1]);
+    let (H01, H11) = (S[0].dot(F[1]), S[1].dot(F[1]));
+    // H02 and H12 summed in the order of j, as `update` sums them
+    let (mut H02, mut H12) = (0.0, 0.0);
+    for j in 2..=n {
+        H02 += S[0].dot(F[j]) * W[j - 2];
+        H12 += S[1].dot(F[j]) * W[j - 2];
+    }
+    let (_, Gv) = d_and_velocity_gain(H01, H11, H02, H12, m);
+    (cx, cy, Gv)
 }
 
 /// The q1 that puts the CoM straight above the support point (c_x = 0, c_y > 0) for the given q2..qn.

@@ -164,3 +164,54 @@ fn eq45_and_the_velocity_gain_hold_on_random_trees() {
         "only {checked} random trees had a balance model"
     );
 }
+
+/// The logged c_x, c_y and Gv (`com_and_velocity_gain`, what a simulated robot logs) are
+/// `Balance::update`'s bit for bit on random trees, states and balance motions, also where the
+/// balance model does not exist (c_y ≤ 0, or D = 0 for a motion of a joint that moves no mass
+/// sideways); from the poses and composite inertias alone, as the plant computes them.
+#[test]
+fn the_logged_com_and_velocity_gain_are_those_of_the_balance_model() {
+    use rand::{RngExt, SeedableRng};
+    use tiptoe_core::balance::com_and_velocity_gain;
+    use tiptoe_core::crba::composite_forces;
+    use tiptoe_core::kinematics::position_kinematics;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let (mut ok, mut not) = (0, 0);
+    for seed in 0..300u64 {
+        let n = 2 + (seed % 7) as usize;
+        let m = Model::random_tree(n, seed).unwrap();
+        let q: Vec<f64> = (0..n).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let qd: Vec<f64> = (0..n).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let mut W = vec![0.0; n - 1];
+        if seed % 3 == 0 {
+            W[rng.random_range(0..n - 1)] = 1.0; // one joint alone, as the plant logs
+        } else {
+            W.iter_mut().for_each(|w| *w = rng.random_range(-1.0..1.0));
+        }
+        let Ok(motion) = BalanceMotion::new(&m, &W) else {
+            continue;
+        };
+        let mut full = Workspace::new(&m);
+        h_and_c(&m, &mut full, &q, &qd);
+        let mut b = Balance::new(motion.n3());
+        match b.update(&m, &full, &motion, &qd) {
+            Ok(()) => ok += 1,
+            Err(_) => not += 1,
+        }
+        let mut light = Workspace::new(&m);
+        position_kinematics(&m, &mut light, &q);
+        composite_forces(&m, &mut light);
+        let (cx, cy, Gv) = com_and_velocity_gain(&m, &light, &motion);
+        let bits = |x: f64| x.to_bits();
+        assert_eq!(
+            (bits(cx), bits(cy), bits(Gv)),
+            (bits(b.cx), bits(b.cy), bits(b.Gv)),
+            "seed {seed}: ({cx}, {cy}, {Gv}) against ({}, {}, {})",
+            b.cx,
+            b.cy,
+            b.Gv
+        );
+    }
+    // both kinds of state were met
+    assert!(ok > 50 && not > 20, "{ok} balanced, {not} not");
+}

@@ -5,10 +5,11 @@
 //! with kinematic loops, or one in 3D, would be another [`Plant`] behind the same trait.
 #![allow(non_snake_case)]
 
+use tiptoe_core::balance::com_and_velocity_gain;
 use tiptoe_core::crba::composite_forces;
 use tiptoe_core::kinematics::{point_world, position_kinematics};
 use tiptoe_core::{
-    forward_dynamics_from_h_and_c, h_and_c, summary, Balance, BalanceMotion, Model, Workspace,
+    forward_dynamics_from_h_and_c, h_and_c, summary, BalanceMotion, Model, Workspace,
 };
 
 /// A simulated robot of n joints q1..qn (joint 1 passive), driven by the actuated torques τ2..τn.
@@ -62,8 +63,9 @@ pub struct FallWatch {
 
 /// A kinematic tree on a point with joint 0 held (see the module docs). Logs the CoM's lean from the
 /// vertical (`lean`, rad), its horizontal offset from the support point (`cx`, m) and the linear
-/// velocity gain of each actuated joint moved alone (`Gv_q2..Gv_qn`, m/rad, Eq 24), all from
-/// [`Balance::update`] on the true robot.
+/// velocity gain of each actuated joint moved alone (`Gv_q2..Gv_qn`, m/rad, Eq 24), all as
+/// [`tiptoe_core::Balance::update`] computes them on the true robot
+/// ([`tiptoe_core::balance::com_and_velocity_gain`]).
 #[derive(Clone, Debug)]
 pub struct TreePlant {
     model: Model,
@@ -79,8 +81,8 @@ pub struct TreePlant {
     /// the integrator at that state; a law with the robot's model computes on them.
     memo: Vec<f64>,
     memo_valid: bool,
-    /// One balance motion per actuated joint (y2 = q_j) and the balance model of each.
-    single_joint: Vec<(BalanceMotion, Balance)>,
+    /// One balance motion per actuated joint (y2 = q_j), for the logged Gv of each.
+    single_joint: Vec<BalanceMotion>,
     names: Vec<String>,
 }
 
@@ -92,9 +94,7 @@ impl TreePlant {
         for j in 2..=n {
             let mut w = vec![0.0; n - 1];
             w[j - 2] = 1.0;
-            let m = BalanceMotion::new(&model, &w)?;
-            let b = Balance::new(m.n3());
-            single_joint.push((m, b));
+            single_joint.push(BalanceMotion::new(&model, &w)?);
         }
         let mut names = vec!["lean".to_string(), "cx".to_string()];
         names.extend((2..=n).map(|j| format!("Gv_q{j}")));
@@ -208,14 +208,15 @@ impl Plant for TreePlant {
             composite_forces(&self.model, &mut self.log_ws);
             &self.log_ws
         };
-        // c_x, c_y and Gv are filled even where the balance model does not exist (D = 0, c_y ≤ 0)
-        for (k, (m, b)) in self.single_joint.iter_mut().enumerate() {
-            let _ = b.update(&self.model, ws, m, qd);
-            out[2 + k] = b.Gv;
+        // c_x, c_y and Gv exist even where the balance model does not (D = 0, c_y ≤ 0)
+        let mut com = (0.0, 0.0);
+        for (k, m) in self.single_joint.iter().enumerate() {
+            let (cx, cy, Gv) = com_and_velocity_gain(&self.model, ws, m);
+            out[2 + k] = Gv;
+            com = (cx, cy);
         }
-        let b = &self.single_joint[0].1;
-        out[0] = b.cx.atan2(b.cy);
-        out[1] = b.cx;
+        out[0] = com.0.atan2(com.1);
+        out[1] = com.0;
     }
 
     fn tree_model(&self) -> Option<&Model> {
