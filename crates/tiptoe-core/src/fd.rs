@@ -1,8 +1,10 @@
 //! Forward dynamics of the robot standing on its support point: joint 0 is held (q̈0 = 0, the foot neither
 //! slips nor lifts), so q̈1..q̈n solve `H' q̈ = τ - C'` where H', C' drop joint 0's row and column.
-//! H' is symmetric positive definite (book §6.1); we factor it with an in-place Cholesky decomposition
-//! into the workspace, which allocates nothing (book §6.4 gives the sparsity-exploiting LTL variant;
-//! for the sizes of balancing robots the dense factorisation is simplest and fast enough).
+//! H' is symmetric positive definite (book §6.1); we factor it densely in the workspace, which
+//! allocates nothing: for 1 to 4 joints (the balancing robots of the paper) as L D Lᵀ on fixed-size
+//! arrays, with no square roots, and above as an in-place Cholesky decomposition (book §6.4 gives the
+//! sparsity-exploiting LTL variant; for the sizes of balancing robots the dense factorisation is
+//! simplest and fast enough).
 
 use crate::error::{Error, Result};
 use crate::model::Model;
