@@ -351,8 +351,11 @@ impl Sweep {
             o.remove("labels");
         }
         let text = crate::bundled::read_to_string(&def.scenario).unwrap_or_default();
+        // the columns too: a build of the same version that measures other columns (as when the
+        // scenario's [[metric]] tables became columns) must not append its rows to rows on disk
+        let columns = serde_json::to_string(&metrics).unwrap_or_default();
         let hashed = format!(
-            "tiptoe {}\n{def_for_hash}\n{text}\n{resolved_text}",
+            "tiptoe {}\n{def_for_hash}\n{text}\n{resolved_text}\n{columns}",
             env!("CARGO_PKG_VERSION")
         );
         Ok(Sweep {
