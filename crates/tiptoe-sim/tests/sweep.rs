@@ -3,6 +3,8 @@
 //!
 //! The sweeps are Fig 10's scenario cut to 1.5 s (through the fast ramp, 3.5 s simulated per run).
 
+mod own_scenario;
+
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use tiptoe_sim::overrides::Override;
@@ -290,48 +292,29 @@ fn the_studies_in_sweeps_are_valid() {
 fn the_scenarios_own_metrics_are_columns() {
     let t = TempDir::new("own-metrics");
     std::fs::create_dir_all(&t.0).unwrap();
-    let flywheel = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models/flywheel.toml");
     let file = t.join("own.toml");
     std::fs::write(
         &file,
-        format!(
-            r#"name = "own-metrics"
-model = "{}"
-[time]
-start = 0.0
-end = 1.5
-[controller]
-poles = "-1/Tc,-20,-20,-20"
-zeros = "-20,-20"
-[initial]
-balanced = true
-[[command]]
-coordinate = "y2"
-segments = [{{ type = "step", at = 0.2, to = 0.1 }}]
-[[variant]]
-label = "fast"
-[[variant]]
-label = "slow"
-set.controller = {{ poles = "-1/Tc,-8,-8,-8", zeros = "-8,-8" }}
+        own_scenario::scenario(
+            r#"
 [[metric]]
 name = "peak_q2"
-metric = {{ kind = "peak-abs", signal = "q2", from = 0.2, to = 1.5 }}
+metric = { kind = "peak-abs", signal = "q2", from = 0.2, to = 1.5 }
 unit = "rad"
 [[metric]]
 name = "settling_ms"
-metric = {{ kind = "settle", signal = "q2", from = 0.2, target = 0.1, band = 0.002 }}
+metric = { kind = "settle", signal = "q2", from = 0.2, target = 0.1, band = 0.002 }
 scale = 1000
 unit = "ms"
 variants = ["slow"]
 [[paper]]
 quantity = "settling time of the slow gains"
 paper = "not stated"
-metric = {{ kind = "settle", signal = "q2", from = 0.2, target = 0.1, band = 0.002 }}
+metric = { kind = "settle", signal = "q2", from = 0.2, target = 0.1, band = 0.002 }
 variant = "slow"
 scale = 1000
 unit = "ms"
 "#,
-            flywheel.display()
         ),
     )
     .unwrap();
