@@ -170,8 +170,11 @@ pub struct Servo<'l, L: ControlLaw + ?Sized> {
     sensed_qd: Vec<f64>,
     /// The law's signals at its last output that drove the actuators.
     signals: Vec<f64>,
-    /// Outputs on their way to the actuators: (when they arrive, τ2..τn).
-    pending: VecDeque<(f64, Vec<f64>)>,
+    /// Outputs on their way to the actuators: when each arrives, and its τ2..τn (n - 1 values per
+    /// output, in the same order), kept flat so that a tick allocates nothing once the queue has grown
+    /// to the outputs in flight.
+    pending_at: VecDeque<f64>,
+    pending_tau: VecDeque<f64>,
     outputs: usize,
     updates: usize,
 }
@@ -216,7 +219,8 @@ impl<'l, L: ControlLaw + ?Sized> Servo<'l, L> {
             sensed_q: vec![0.0; n],
             sensed_qd: vec![0.0; n],
             signals: vec![f64::NAN; m],
-            pending: VecDeque::new(),
+            pending_at: VecDeque::new(),
+            pending_tau: VecDeque::new(),
             outputs: 0,
             updates: 0,
             law,
@@ -356,7 +360,8 @@ impl<'l, L: ControlLaw + ?Sized> Servo<'l, L> {
             } else {
                 tk + delay
             };
-            self.pending.push_back((arrival, self.tau_new.clone()));
+            self.pending_at.push_back(arrival);
+            self.pending_tau.extend(&self.tau_new);
             if k == 0 && self.before_first_output == BeforeFirstOutput::Hold {
                 self.tau_cmd.copy_from_slice(&self.tau_new);
             }
@@ -368,14 +373,15 @@ impl<'l, L: ControlLaw + ?Sized> Servo<'l, L> {
 
     /// When the next delayed output reaches the actuators.
     pub fn next_arrival(&self) -> Option<f64> {
-        self.pending.front().map(|p| p.0)
+        self.pending_at.front().copied()
     }
 
     /// Hand the actuators every delayed output due by t (s); `eps` absorbs rounding of the times.
     pub fn deliver(&mut self, t: f64, eps: f64) {
-        while self.pending.front().is_some_and(|p| p.0 <= t + eps) {
-            if let Some((_, tau)) = self.pending.pop_front() {
-                self.tau_cmd.copy_from_slice(&tau);
+        while self.pending_at.front().is_some_and(|&at| at <= t + eps) {
+            self.pending_at.pop_front();
+            for tau in self.tau_cmd.iter_mut() {
+                *tau = self.pending_tau.pop_front().unwrap_or(*tau);
             }
         }
     }

@@ -1,6 +1,15 @@
 //! A simulated run as a table of named columns sampled on a time grid (what `trajectory.csv` holds).
 
 use serde::Serialize;
+use std::cell::RefCell;
+
+/// The most column buffers a thread keeps for reuse ([`Trajectory::recycle`]).
+const MAX_SPARE: usize = 256;
+
+thread_local! {
+    /// Column buffers given back on this thread, empty, for the next [`Trajectory::reserve`].
+    static SPARE: RefCell<Vec<Vec<f64>>> = const { RefCell::new(Vec::new()) };
+}
 
 /// Named columns of equal length; column 0 is `t`.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -68,11 +77,37 @@ impl Trajectory {
         Ok(traj)
     }
 
-    /// Room for `rows` more rows in every column, so that pushing them does not reallocate.
+    /// Room for `rows` more rows in every column, so that pushing them does not reallocate. An empty
+    /// column takes its buffer from those [`Trajectory::recycle`] gave back on this thread, if any.
     pub fn reserve(&mut self, rows: usize) {
-        for c in &mut self.data {
-            c.reserve(rows);
-        }
+        SPARE.with(|spare| {
+            let mut spare = spare.borrow_mut();
+            for c in &mut self.data {
+                if c.capacity() == 0 {
+                    if let Some(buffer) = spare.pop() {
+                        *c = buffer;
+                    }
+                }
+                c.reserve(rows);
+            }
+        });
+    }
+
+    /// Gives the columns' buffers back for the next trajectory of this thread to reserve (see
+    /// [`Trajectory::reserve`]), for a caller that runs many simulations in turn and keeps only what
+    /// it measured of each, as a sweep does. Freed, a run's columns (a megabyte for Fig 10) go back to
+    /// the system, and the next run's first writes page-fault them in again: about 5 % of a Fig 10
+    /// run (`perf stat`: its system time).
+    pub fn recycle(self) {
+        SPARE.with(|spare| {
+            let mut spare = spare.borrow_mut();
+            for mut c in self.data {
+                if spare.len() < MAX_SPARE && c.capacity() > 0 {
+                    c.clear();
+                    spare.push(c);
+                }
+            }
+        });
     }
 
     /// Append one row (must have one value per column).
@@ -104,5 +139,42 @@ impl Trajectory {
     /// Whether there are no rows.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Trajectory;
+
+    fn table(rows: usize) -> Trajectory {
+        let mut t = Trajectory::new(vec!["t".into(), "x".into()]);
+        t.reserve(rows);
+        for k in 0..rows {
+            t.push(&[k as f64, -(k as f64)]);
+        }
+        t
+    }
+
+    #[test]
+    fn a_recycled_trajectory_lends_its_buffers_to_the_next_and_nothing_of_its_rows() {
+        let first = table(1000);
+        let buffers: Vec<*const f64> = first.data.iter().map(|c| c.as_ptr()).collect();
+        first.recycle();
+        // the next table of this thread reuses both buffers, empty, and fills them anew
+        let mut next = Trajectory::new(vec!["t".into(), "y".into()]);
+        next.reserve(500);
+        let mut reused: Vec<*const f64> = next.data.iter().map(|c| c.as_ptr()).collect();
+        reused.sort();
+        let mut expected = buffers.clone();
+        expected.sort();
+        assert_eq!(reused, expected);
+        assert!(next.is_empty() && next.data.iter().all(|c| c.capacity() >= 1000));
+        next.push(&[1.0, 2.0]);
+        assert_eq!(next.col("y"), Some(&[2.0][..]));
+        // a buffer too small is grown, and the rows are those pushed
+        next.recycle();
+        let again = table(3000);
+        assert_eq!(again.len(), 3000);
+        assert_eq!(again.col("x").unwrap()[2999], -2999.0);
     }
 }

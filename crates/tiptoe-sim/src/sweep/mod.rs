@@ -411,10 +411,13 @@ impl Sweep {
             Err(e) => return self.failed_row(p, "setup-error", e.to_string()),
         };
         let label = scenario.label.as_str();
-        Row {
+        let row = Row {
             metrics: self.measure(&result, label),
             ..self.row_of(p, &result.outcome)
-        }
+        };
+        // the row holds what was measured: the next run of this thread reuses the columns
+        result.trajectory.recycle();
+        row
     }
 
     fn row_of(&self, p: &RunPoint, outcome: &Outcome) -> Row {
