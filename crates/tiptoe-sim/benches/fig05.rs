@@ -45,6 +45,12 @@ fn bench(c: &mut Criterion) {
     c.bench_function("sim/fig05_tracking_equal_accuracy", |b| {
         b.iter(|| black_box(run(black_box(&equal), |_| {}).map(|r| r.stats.evaluations)))
     });
+    // and that run logging two rows: what the 7,001 rows cost at this accuracy is the difference
+    let mut equal_sparse = equal.clone();
+    equal_sparse.spec.time.output_dt = sparse.spec.time.output_dt;
+    c.bench_function("sim/fig05_tracking_equal_accuracy_unlogged", |b| {
+        b.iter(|| black_box(run(black_box(&equal_sparse), |_| {}).map(|r| r.stats.evaluations)))
+    });
     // the same run with Dormand-Prince 8(5,3) at rel_tol = abs_tol = 1e-6 (`bench_report
     // work-precision` gives its error)
     let mut dop853 = scenario.clone();
