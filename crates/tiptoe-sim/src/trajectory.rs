@@ -97,7 +97,8 @@ impl Trajectory {
     /// [`Trajectory::reserve`]), for a caller that runs many simulations in turn and keeps only what
     /// it measured of each, as a sweep does. Freed, a run's columns (a megabyte for Fig 10) go back to
     /// the system, and the next run's first writes page-fault them in again: about 5 % of a Fig 10
-    /// run (`perf stat`: its system time).
+    /// run (`perf stat`: its system time). The thread keeps the buffers (at most 256: in a sweep, the
+    /// columns of its last run) until it ends or a later trajectory takes them.
     pub fn recycle(self) {
         SPARE.with(|spare| {
             let mut spare = spare.borrow_mut();
