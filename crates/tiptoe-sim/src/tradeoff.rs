@@ -274,6 +274,8 @@ impl Tradeoff {
                 }
             })
             .collect();
+        // what was measured is kept: the next run of this thread reuses the columns
+        r.trajectory.recycle();
         let outcome = match (completed, notes.is_empty()) {
             (true, true) => "completed".into(),
             // completed, but a metric has no value (e.g. q2 never reached its target)
