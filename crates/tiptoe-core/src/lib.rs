@@ -61,6 +61,7 @@ pub mod model;
 pub mod model_file;
 pub mod plan;
 pub mod preview;
+pub mod preview_bank;
 pub mod riccati;
 pub mod rnea;
 pub mod signal;

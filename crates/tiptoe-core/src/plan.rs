@@ -18,7 +18,8 @@ use crate::command::{Command, CommandSpec, Segment};
 use crate::error::{Error, Result};
 use crate::filter::{ExactFilter, GridSettings, StitchedFilter, TcSwitch, VaryingTcFilter};
 use crate::model::Model;
-use crate::preview::{PreviewFilter, PreviewSettings, VaryingPreviewFilter};
+use crate::preview::{PreviewSettings, VaryingPreviewFilter};
+use crate::preview_bank::PreviewBank;
 use crate::signal::Derivs;
 use crate::workspace::Workspace;
 use serde::{Deserialize, Serialize};
@@ -93,7 +94,8 @@ enum Channel {
     Exact(ExactFilter),
     Stitched(StitchedFilter),
     Varying(Box<VaryingTcFilter<TcFn>>),
-    Online(Box<PreviewFilter>),
+    /// Channel k of the plan's [`PreviewBank`] (every coordinate's filter, ticked together).
+    Online,
     OnlineVarying(Box<VaryingPreviewFilter>),
     Raw,
 }
@@ -173,6 +175,10 @@ pub struct Plan {
     /// Tc of the commanded path at a time (for the online varying filter).
     tc_source: Option<TcFn>,
     channels: Vec<Channel>,
+    /// The online filters of every coordinate, if the filter is online with a constant Tc, and
+    /// scratch for their new far samples.
+    online: Option<PreviewBank>,
+    far: Vec<f64>,
     Tc_filter: f64,
     horizon: f64,
 }
@@ -281,15 +287,7 @@ impl Plan {
                     let switches = ramp_switches(&path, segments, t0, tc0, f.Tc_scale, &mut ws)?;
                     Channel::Stitched(StitchedFilter::new(c, tc0, &switches)?)
                 }
-                FilterKind::Online => {
-                    let mut p = PreviewFilter::new(PreviewSettings {
-                        dt: f.dt,
-                        Tc: tc0,
-                        horizon: Some(horizon),
-                    })?;
-                    p.prefill(t0, |t| c.value(t));
-                    Channel::Online(Box::new(p))
-                }
+                FilterKind::Online => Channel::Online,
                 FilterKind::OnlineVarying => {
                     let mut p = VaryingPreviewFilter::new(f.dt, horizon)?;
                     let tc = |t: f64| tc_source.as_ref().map_or(f64::NAN, |f| f(t));
@@ -317,11 +315,27 @@ impl Plan {
                 }
             });
         }
+        let online = if f.kind == FilterKind::Online {
+            let mut bank = PreviewBank::new(
+                PreviewSettings {
+                    dt: f.dt,
+                    Tc: tc0,
+                    horizon: Some(horizon),
+                },
+                commands.len(),
+            )?;
+            bank.prefill(t0, |k, t| commands[k].value(t));
+            Some(bank)
+        } else {
+            None
+        };
         Ok(Plan {
+            far: vec![0.0; commands.len()],
             commands,
             schedule,
             tc_source,
             channels,
+            online,
             Tc_filter: tc0,
             horizon,
         })
@@ -354,7 +368,7 @@ impl Plan {
             Channel::Exact(f) => f.eval(t),
             Channel::Stitched(f) => f.eval(t),
             Channel::Varying(f) => f.eval(t),
-            Channel::Online(p) => p.output(),
+            Channel::Online => self.online.as_ref().map_or(Derivs::NAN, |b| b.output(k)),
             Channel::OnlineVarying(p) => p.output(),
             Channel::Raw => self.commands[k].eval(t),
         }
@@ -362,13 +376,16 @@ impl Plan {
 
     /// Advance the online filters by one sample (nothing for the others).
     pub fn tick(&mut self) {
+        if let Some(bank) = &mut self.online {
+            let t = bank.next_sample_time();
+            for (x, c) in self.far.iter_mut().zip(&self.commands) {
+                *x = c.value(t);
+            }
+            bank.tick(&self.far);
+        }
         let mut tc_far = None;
         for (c, ch) in self.commands.iter().zip(self.channels.iter_mut()) {
             match ch {
-                Channel::Online(p) => {
-                    let t = p.next_sample_time();
-                    p.tick(c.value(t));
-                }
                 Channel::OnlineVarying(p) => {
                     let t = p.next_sample_time();
                     // one Tc per tick serves every coordinate; a Tc that does not exist there (c_y ≤ 0)

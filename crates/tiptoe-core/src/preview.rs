@@ -152,6 +152,7 @@ pub(crate) fn b_coefficient(x: f64) -> f64 {
 /// They use no sample before t, so a tick that falls on a breakpoint of the command (a ramp's start, a
 /// step) gets the right limit: exact for a ramp, 0 for q̈_c on a ramp or a hold. (Central differences would
 /// give the mean of the two sides.) With fewer than 3 samples ahead they drop to first order.
+#[inline(always)]
 pub(crate) fn forward_derivs(dt: f64, N: usize, x: impl Fn(usize) -> f64) -> (f64, f64) {
     let (x0, x1) = (x(0), x(1));
     match N {
@@ -277,6 +278,21 @@ impl PreviewFilter {
     /// ρ = e^{-dt/Tc}, the one-sample decay of the filter.
     pub fn rho(&self) -> f64 {
         self.rho
+    }
+
+    /// The chunk length B of the sums (module documentation).
+    pub(crate) fn chunk_len(&self) -> usize {
+        self.B
+    }
+
+    /// The recursion's coefficients (a, b) (module documentation).
+    pub(crate) fn coefficients(&self) -> (f64, f64) {
+        (self.a, self.b)
+    }
+
+    /// ρ^j for j = 0..=N + B, as the filter tabulates them.
+    pub(crate) fn powers(&self) -> &[f64] {
+        &self.pow
     }
 
     /// The current time t of the output (s).

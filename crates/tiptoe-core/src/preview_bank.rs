@@ -1,0 +1,356 @@
+//! Many online preview filters that share their settings, ticked together: the paper's controller
+//! filters the command of every y-coordinate (§4.2), with one dt, one Tc and one horizon.
+//!
+//! A [`PreviewBank`] of m channels computes, channel by channel, exactly what m [`PreviewFilter`]s
+//! with the same settings compute: the same operations in the same order, so the outputs are equal
+//! bit for bit (tested). What differs is the layout. Each sample's values, suffix sums and chunk totals
+//! for all channels are stored side by side ("structure of arrays"), and every step of a tick is one
+//! loop over the channels. That loop is vectorised, and its memory is read in rows. m separate filters
+//! would be m latency-bound chains through m sets of buffers. The filter's mathematics and its cost
+//! per tick (O(1), with an O(√N) tick once per chunk) are those of [`crate::preview`].
+#![allow(non_snake_case)]
+
+use crate::clock::SampleClock;
+use crate::error::{Error, Result};
+use crate::preview::{forward_derivs, PreviewFilter, PreviewSettings};
+use crate::signal::Derivs;
+
+/// m online preview filters with one set of settings (see the module docs). Allocates only in
+/// [`PreviewBank::new`].
+#[derive(Debug, Clone)]
+pub struct PreviewBank {
+    /// Channels.
+    m: usize,
+    dt: f64,
+    inv_Tc: f64,
+    N: usize,
+    B: usize,
+    rho: f64,
+    a: f64,
+    b: f64,
+    /// pow[j] = ρ^j, j = 0..=N + B (those of [`PreviewFilter`]).
+    pow: Vec<f64>,
+    /// Samples by absolute index k: channel c of sample k at `(k & x_mask) * m + c`.
+    x: Vec<f64>,
+    x_mask: usize,
+    /// Chunk suffix sums by absolute segment index, laid out as `x`.
+    R: Vec<f64>,
+    R_mask: usize,
+    /// Chunk totals by chunk index, laid out as `x`.
+    G: Vec<f64>,
+    G_mask: usize,
+    /// Absolute index of the current sample, the current chunk, the first incomplete chunk (as in
+    /// [`PreviewFilter`], shared by the channels).
+    n: usize,
+    cf: usize,
+    cb: usize,
+    /// Per channel: the sum of the chunks between the current one and the newest, the newest
+    /// incomplete chunk's forward sum, and the output.
+    M: Vec<f64>,
+    A_b: Vec<f64>,
+    out: Vec<Derivs>,
+    /// Scratch of a chunk's backward recursion, one running sum per channel.
+    r: Vec<f64>,
+    clock: SampleClock,
+}
+
+impl PreviewBank {
+    /// `m` filters with these settings, all samples zero (call [`PreviewBank::prefill`] next).
+    ///
+    /// Errors: those of [`PreviewFilter::new`], and `m = 0`.
+    pub fn new(settings: PreviewSettings, m: usize) -> Result<PreviewBank> {
+        if m == 0 {
+            return Err(Error::Command {
+                reason: "preview bank: it needs at least one channel".into(),
+            });
+        }
+        // one filter's validation and coefficients, shared
+        let one = PreviewFilter::new(settings)?;
+        let (N, B) = (one.len(), one.chunk_len());
+        let (x_len, R_len, G_len) = (
+            (N + 2).next_power_of_two(),
+            (N + 2 * B + 1).next_power_of_two(),
+            (N / B + 3).next_power_of_two(),
+        );
+        Ok(PreviewBank {
+            m,
+            dt: one.dt(),
+            inv_Tc: 1.0 / one.Tc(),
+            N,
+            B,
+            rho: one.rho(),
+            a: one.coefficients().0,
+            b: one.coefficients().1,
+            pow: one.powers().to_vec(),
+            x: vec![0.0; x_len * m],
+            x_mask: x_len - 1,
+            R: vec![0.0; R_len * m],
+            R_mask: R_len - 1,
+            G: vec![0.0; G_len * m],
+            G_mask: G_len - 1,
+            n: 1,
+            cf: 0,
+            cb: 0,
+            M: vec![0.0; m],
+            A_b: vec![0.0; m],
+            out: vec![Derivs::default(); m],
+            r: vec![0.0; m],
+            clock: SampleClock::from_period(0.0, one.dt()),
+        })
+    }
+
+    /// The number of channels.
+    pub fn channels(&self) -> usize {
+        self.m
+    }
+
+    /// The number of sample intervals N in the window.
+    pub fn len(&self) -> usize {
+        self.N
+    }
+
+    /// Always false: the window has at least one interval.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The current time t of the outputs (s).
+    pub fn time(&self) -> f64 {
+        self.clock.time(self.n - 1)
+    }
+
+    /// The time whose command values the next [`PreviewBank::tick`] needs: t + dt + N dt (s).
+    pub fn next_sample_time(&self) -> f64 {
+        self.clock.time(self.n + self.N)
+    }
+
+    /// Channel c's q_f, q̇_f, q̈_f, q⃛_f at the current time ([`PreviewFilter::output`]).
+    pub fn output(&self, c: usize) -> Derivs {
+        self.out[c]
+    }
+
+    /// Fills every window from the commands: channel c's sample j is `qc(c, t + (j - 1) dt)`,
+    /// j = 0..=N + 1, and sets the current time to `t` (s). Allocates nothing.
+    pub fn prefill(&mut self, t: f64, mut qc: impl FnMut(usize, f64) -> f64) {
+        self.clock = SampleClock::from_period(t, self.dt);
+        self.n = 1;
+        let m = self.m;
+        for i in 0..self.N + 2 {
+            let ti = self.clock.time_signed(i as i64 - 1);
+            for c in 0..m {
+                self.x[i * m + c] = qc(c, ti);
+            }
+        }
+        self.rebuild();
+    }
+
+    /// Suffix sums of chunk c from its end down to segment max(cB, lo), for every channel; the
+    /// chunk totals are left in `r` (meaningful if the whole chunk was summed).
+    fn build_chunk(&mut self, c: usize, lo: usize) {
+        let (start, end) = (c * self.B, (c + 1) * self.B);
+        let lo = lo.max(start);
+        let (m, a, b, rho) = (self.m, self.a, self.b, self.rho);
+        self.r.fill(0.0);
+        for k in (lo..end).rev() {
+            let (s0, s1) = ((k & self.x_mask) * m, ((k + 1) & self.x_mask) * m);
+            let sr = (k & self.R_mask) * m;
+            let (x0, x1) = (&self.x[s0..s0 + m], &self.x[s1..s1 + m]);
+            let R = &mut self.R[sr..sr + m];
+            for (((r, R), x0), x1) in self.r.iter_mut().zip(R).zip(x0).zip(x1) {
+                // y_k + ρ r, y_k = a x_k + b x_{k+1}
+                *r = (a * x0 + b * x1) + rho * *r;
+                *R = *r;
+            }
+        }
+    }
+
+    /// Stores the totals in `r` as chunk c's.
+    fn store_totals(&mut self, c: usize) {
+        let sg = (c & self.G_mask) * self.m;
+        self.G[sg..sg + self.m].copy_from_slice(&self.r);
+    }
+
+    /// M from the stored chunk totals, O(N/B) per channel.
+    fn recompute_M(&mut self) {
+        self.M.fill(0.0);
+        for c in self.cf + 1..self.cb {
+            let w = self.pow[(c - self.cf - 1) * self.B];
+            let sg = (c & self.G_mask) * self.m;
+            for (M, G) in self.M.iter_mut().zip(&self.G[sg..sg + self.m]) {
+                *M += w * G;
+            }
+        }
+    }
+
+    /// Recomputes every sum from the samples (O(N) per channel).
+    fn rebuild(&mut self) {
+        let (n, N, B) = (self.n, self.N, self.B);
+        self.cf = n / B;
+        self.cb = (n + N) / B;
+        for c in self.cf..self.cb {
+            self.build_chunk(c, n);
+            self.store_totals(c);
+        }
+        self.recompute_M();
+        self.A_b.fill(0.0);
+        let (a, b) = (self.a, self.b);
+        for k in self.cb * B..n + N {
+            let w = self.pow[k - self.cb * B];
+            let (s0, s1) = ((k & self.x_mask) * self.m, ((k + 1) & self.x_mask) * self.m);
+            for ((A, x0), x1) in self
+                .A_b
+                .iter_mut()
+                .zip(&self.x[s0..s0 + self.m])
+                .zip(&self.x[s1..s1 + self.m])
+            {
+                *A += w * (a * x0 + b * x1);
+            }
+        }
+        self.update_output();
+    }
+
+    /// Advances time by dt, taking each channel's new far sample `x_far[c]` = q_c(t + dt + N dt) (at
+    /// [`PreviewBank::next_sample_time`] before the call), and updates the outputs
+    /// ([`PreviewFilter::tick`], channel by channel). Panics unless `x_far.len()` is the number of
+    /// channels.
+    pub fn tick(&mut self, x_far: &[f64]) {
+        assert_eq!(
+            x_far.len(),
+            self.m,
+            "PreviewBank::tick: one sample per channel"
+        );
+        self.n += 1;
+        let (n, N, B, m) = (self.n, self.N, self.B, self.m);
+        // the new segment n+N-1 (from x_{n+N-1} to the new x_{n+N}) joins the newest chunk; the new
+        // sample is stored in the same loop (a copy of its own would be a library call)
+        let k = n + N - 1;
+        let w = self.pow[k - self.cb * B];
+        let (a, b) = (self.a, self.b);
+        let (s0, sf) = ((k & self.x_mask) * m, ((n + N) & self.x_mask) * m);
+        for (c, &x1) in x_far.iter().enumerate() {
+            self.x[sf + c] = x1;
+            self.A_b[c] += w * (a * self.x[s0 + c] + b * x1);
+        }
+        if k + 1 == (self.cb + 1) * B {
+            // chunk cb is complete: its suffix sums, its totals, and their place in M
+            let c = self.cb;
+            self.build_chunk(c, c * B);
+            self.store_totals(c);
+            let w = self.pow[(c - self.cf - 1) * B];
+            for (M, r) in self.M.iter_mut().zip(&self.r) {
+                *M += w * r;
+            }
+            self.cb += 1;
+            self.A_b.fill(0.0);
+        }
+        if n / B != self.cf {
+            self.cf = n / B;
+            self.recompute_M();
+        }
+        self.update_output();
+    }
+
+    fn update_output(&mut self) {
+        let (n, N, m) = (self.n, self.N, self.m);
+        let wM = self.pow[(self.cf + 1) * self.B - n];
+        let wA = self.pow[self.cb * self.B - n];
+        let wN = self.pow[N];
+        let sR = (n & self.R_mask) * m;
+        let inv_Tc = self.inv_Tc;
+        // the samples the one-sided differences read: x_n .. x_{n+3} (fewer for a short window)
+        let (x, x_mask) = (&self.x, self.x_mask);
+        let row = |k: usize| &x[(k & x_mask) * m..(k & x_mask) * m + m];
+        let rows: [&[f64]; 4] = std::array::from_fn(|j| row(n + j.min(N)));
+        let far = row(n + N);
+        for c in 0..m {
+            let qf = self.R[sR + c] + wM * self.M[c] + wA * self.A_b[c] + wN * far[c];
+            let x0 = rows[0][c];
+            let qd = (qf - x0) * inv_Tc;
+            let (qcd, qcdd) = forward_derivs(self.dt, N, |j| rows[j][c]);
+            let qdd = (qd - qcd) * inv_Tc;
+            let qddd = (qdd - qcdd) * inv_Tc;
+            self.out[c] = Derivs {
+                q: qf,
+                qd,
+                qdd,
+                qddd,
+            };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Channel c's command: a different mix of a ramp, a sine and steps for each channel.
+    fn command(c: usize, t: f64) -> f64 {
+        let k = c as f64;
+        0.3 * k * t
+            + (2.0 + k).mul_add(t, k).sin() * 0.5
+            + if t > 0.37 * (k + 1.0) { 1.0 } else { 0.0 }
+    }
+
+    /// The bank against one [`PreviewFilter`] per channel with the same settings: every output
+    /// equal bit for bit, tick after tick, over several turns of every ring.
+    fn equal_to_separate_filters(settings: PreviewSettings, m: usize, ticks: usize) {
+        let mut bank = PreviewBank::new(settings, m).unwrap();
+        let mut alone: Vec<PreviewFilter> = (0..m)
+            .map(|_| PreviewFilter::new(settings).unwrap())
+            .collect();
+        let t0 = -0.25;
+        bank.prefill(t0, command);
+        for (c, f) in alone.iter_mut().enumerate() {
+            f.prefill(t0, |t| command(c, t));
+        }
+        let mut far = vec![0.0; m];
+        for tick in 0..=ticks {
+            assert_eq!(bank.time().to_bits(), alone[0].time().to_bits());
+            for (c, f) in alone.iter().enumerate() {
+                let (a, b) = (bank.output(c), f.output());
+                for (x, y) in [(a.q, b.q), (a.qd, b.qd), (a.qdd, b.qdd), (a.qddd, b.qddd)] {
+                    assert_eq!(
+                        x.to_bits(),
+                        y.to_bits(),
+                        "tick {tick}, channel {c}: {x} against {y} ({settings:?})"
+                    );
+                }
+            }
+            let t = bank.next_sample_time();
+            assert_eq!(t.to_bits(), alone[0].next_sample_time().to_bits());
+            for (c, (x, f)) in far.iter_mut().zip(&mut alone).enumerate() {
+                *x = command(c, t);
+                f.tick(*x);
+            }
+            bank.tick(&far);
+        }
+    }
+
+    #[test]
+    fn a_bank_computes_what_separate_filters_compute_bit_for_bit() {
+        // the paper's 1 kHz with a 4 Tc horizon (N = 1000, B = 32), and short windows where the
+        // one-sided differences have fewer samples (N = 1, 2, 3) and every chunk is a sample or two
+        for (dt, Tc, horizon, m) in [
+            (1e-3, 0.25, None, 5),
+            (1e-3, 0.319275, None, 1),
+            (2e-3, 0.1, Some(0.031), 9),
+            (0.01, 0.05, Some(0.01), 3),
+            (0.01, 0.05, Some(0.02), 2),
+            (0.01, 0.05, Some(0.03), 4),
+        ] {
+            let settings = PreviewSettings { dt, Tc, horizon };
+            let N = PreviewFilter::new(settings).unwrap().len();
+            equal_to_separate_filters(settings, m, 3 * N + 200);
+        }
+    }
+
+    #[test]
+    fn a_bank_needs_a_channel_and_valid_settings() {
+        let ok = PreviewSettings::default();
+        let e = PreviewBank::new(ok, 0).unwrap_err().to_string();
+        assert!(e.contains("at least one channel"), "{e}");
+        let bad = PreviewSettings { Tc: -1.0, ..ok };
+        let e = PreviewBank::new(bad, 3).unwrap_err().to_string();
+        assert!(e.contains("Tc = -1"), "{e}");
+    }
+}
