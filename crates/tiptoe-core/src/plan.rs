@@ -385,16 +385,13 @@ impl Plan {
         }
         let mut tc_far = None;
         for (c, ch) in self.commands.iter().zip(self.channels.iter_mut()) {
-            match ch {
-                Channel::OnlineVarying(p) => {
-                    let t = p.next_sample_time();
-                    // one Tc per tick serves every coordinate; a Tc that does not exist there (c_y ≤ 0)
-                    // keeps the previous one
-                    let tc = *tc_far
-                        .get_or_insert_with(|| self.tc_source.as_ref().map_or(f64::NAN, |f| f(t)));
-                    let _ = p.tick(c.value(t), tc);
-                }
-                _ => {}
+            if let Channel::OnlineVarying(p) = ch {
+                let t = p.next_sample_time();
+                // one Tc per tick serves every coordinate; a Tc that does not exist there (c_y ≤ 0)
+                // keeps the previous one
+                let tc = *tc_far
+                    .get_or_insert_with(|| self.tc_source.as_ref().map_or(f64::NAN, |f| f(t)));
+                let _ = p.tick(c.value(t), tc);
             }
         }
     }
