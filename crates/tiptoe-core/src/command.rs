@@ -471,9 +471,60 @@ impl Command {
         }
     }
 
-    /// q_c(t) (unit).
+    /// q_c(t) (unit): [`Command::eval`]'s `q`, bit for bit, without the derivatives.
     pub fn value(&self, t: f64) -> f64 {
-        self.eval(t).q
+        if t.is_nan() {
+            return f64::NAN;
+        }
+        self.value_of_piece(self.piece_index(t), t)
+    }
+
+    /// [`Command::value`] for a caller whose times only grow (the preview's far sample, tick after
+    /// tick): the search for t's piece starts at `*hint`, the piece of the caller's last time, and
+    /// leaves t's piece there. The same value, bit for bit; a later t costs no binary search.
+    pub fn value_onward(&self, hint: &mut usize, t: f64) -> f64 {
+        if t.is_nan() {
+            return f64::NAN;
+        }
+        let p = &self.pieces;
+        let k = match p.get(*hint) {
+            // t's piece is the last one starting at or before t, from the hint on
+            Some(h) if h.t <= t => {
+                let mut k = *hint;
+                while p.get(k + 1).is_some_and(|next| next.t <= t) {
+                    k += 1;
+                }
+                *hint = k;
+                Some(k)
+            }
+            _ => {
+                let k = self.piece_index(t);
+                *hint = k.unwrap_or(0);
+                k
+            }
+        };
+        self.value_of_piece(k, t)
+    }
+
+    /// The value alone of piece `k` (or of the initial hold for `None`) at `t`: the `q` of
+    /// [`Command::eval_piece`], by the same operations.
+    fn value_of_piece(&self, k: Option<usize>, t: f64) -> f64 {
+        match k {
+            None => self.initial,
+            Some(k) => {
+                let p = &self.pieces[k];
+                let tau = t - p.t;
+                // Horner's scheme: poly_derivs's p0, which none of its other sums feeds
+                let mut q = 0.0;
+                for &ci in p.coefficients.iter().rev() {
+                    q = q * tau + ci;
+                }
+                if p.A != 0.0 {
+                    q += p.A * (p.omega * tau + p.phi).sin();
+                }
+                q
+            }
+        }
     }
 
     /// q_c and its first three derivatives at `t` (s); right-continuous (at a breakpoint, the later
@@ -609,6 +660,47 @@ pub(crate) fn fig5_like() -> Command {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_value_alone_is_evals_q_bit_for_bit_and_so_is_the_onward_search() {
+        // steps, ramps and sines, and a piece with both a cubic and a sinusoid
+        let mixed = Command::builder(0.3)
+            .ramp(-1.0, 0.5, 1.0)
+            .sine(0.0, 2.5, 0.4, 3.0)
+            .step(3.5, -1.0)
+            .sine(4.0, 0.7, 1.1, 1e3)
+            .build()
+            .unwrap();
+        let both = Command {
+            initial: -0.2,
+            pieces: vec![Piece {
+                t: 0.25,
+                coefficients: vec![0.1, 0.2, -0.3, 0.05],
+                A: 0.5,
+                omega: 3.0,
+                phi: 0.2,
+            }],
+        };
+        for c in [fig5_like(), mixed, both, Command::constant(2.0)] {
+            let mut hint = 0;
+            // forward on a 1 ms grid over every breakpoint (and exactly on them), then backwards
+            let forward = (-3000..12_000).map(|k| k as f64 * 1e-3);
+            let breakpoints = c.pieces.iter().map(|p| p.t);
+            let mut times: Vec<f64> = forward.chain(breakpoints).collect();
+            times.sort_by(f64::total_cmp);
+            times.extend([11.0, 5.5, 2.3, 1.0, -7.0, 3.0]);
+            for t in times {
+                let q = c.eval(t).q;
+                assert_eq!(c.value(t).to_bits(), q.to_bits(), "value at t = {t}");
+                assert_eq!(
+                    c.value_onward(&mut hint, t).to_bits(),
+                    q.to_bits(),
+                    "value_onward at t = {t}"
+                );
+            }
+            assert!(c.value(f64::NAN).is_nan() && c.value_onward(&mut hint, f64::NAN).is_nan());
+        }
+    }
 
     #[test]
     fn values_of_the_segments() {

@@ -176,9 +176,11 @@ pub struct Plan {
     tc_source: Option<TcFn>,
     channels: Vec<Channel>,
     /// The online filters of every coordinate, if the filter is online with a constant Tc, and
-    /// scratch for their new far samples.
+    /// scratch for their new far samples, and each command's piece at the last far sample (the far
+    /// sample's time only grows: [`Command::value_onward`]).
     online: Option<PreviewBank>,
     far: Vec<f64>,
+    far_piece: Vec<usize>,
     Tc_filter: f64,
     horizon: f64,
 }
@@ -331,6 +333,7 @@ impl Plan {
         };
         Ok(Plan {
             far: vec![0.0; commands.len()],
+            far_piece: vec![0; commands.len()],
             commands,
             schedule,
             tc_source,
@@ -378,8 +381,13 @@ impl Plan {
     pub fn tick(&mut self) {
         if let Some(bank) = &mut self.online {
             let t = bank.next_sample_time();
-            for (x, c) in self.far.iter_mut().zip(&self.commands) {
-                *x = c.value(t);
+            for ((x, c), k) in self
+                .far
+                .iter_mut()
+                .zip(&self.commands)
+                .zip(&mut self.far_piece)
+            {
+                *x = c.value_onward(k, t);
             }
             bank.tick(&self.far);
         }
