@@ -39,6 +39,7 @@
 
 use crate::clock::SampleClock;
 use crate::error::{Error, Result};
+use crate::preview_bank::PreviewBank;
 use crate::signal::Derivs;
 use serde::{Deserialize, Serialize};
 
@@ -82,49 +83,12 @@ pub const MAX_PREVIEW_SAMPLES: usize = 50_000_000;
 /// [`next_sample_time`](Self::next_sample_time)) and read [`output`](Self::output).
 ///
 /// Non-finite samples propagate into the output until they have left the window (at most N + 2B ticks).
+///
+/// One filter is a [`PreviewBank`] of one channel: the sums of the module documentation are written
+/// once, there, for any number of commands sharing the settings.
 #[derive(Debug, Clone)]
 pub struct PreviewFilter {
-    dt: f64,
-    Tc: f64,
-    /// 1/Tc (1/s): the output's derivatives are a chain of three products by it, where divisions
-    /// would be the longest part of a tick's filter update.
-    inv_Tc: f64,
-    /// Number of sample intervals in the window.
-    N: usize,
-    /// Chunk length.
-    B: usize,
-    /// Recursion coefficients (module documentation).
-    rho: f64,
-    a: f64,
-    b: f64,
-    /// pow[j] = ρ^j, j = 0..=N + B.
-    pow: Vec<f64>,
-    /// Samples x at absolute indices n-1 ..= n+N, ring buffer: index k at `k & x_mask`. The rings'
-    /// lengths are powers of two at least their spans, so that a slot is a mask, not an integer
-    /// division (a tick of the paper's controller runs one filter per commanded coordinate; measured
-    /// together with `Balance::update`'s single pass over the rows: a 64-link chain's control period
-    /// 6-12% faster, `cargo bench -p tiptoe-core --bench tick -- Recursive/chain-64`).
-    x: Vec<f64>,
-    x_mask: usize,
-    /// Chunk suffix sums R_k by absolute segment index k, ring buffer (spans N + 2B + 1 segments).
-    R: Vec<f64>,
-    R_mask: usize,
-    /// Chunk totals G_c by chunk index c, ring buffer (spans N/B + 3 chunks).
-    G: Vec<f64>,
-    G_mask: usize,
-    /// Absolute index of the current sample x_0.
-    n: usize,
-    /// Chunk containing segment n.
-    cf: usize,
-    /// First incomplete chunk (contains segment n + N, not yet in the window).
-    cb: usize,
-    /// Σ_{c=cf+1}^{cb-1} ρ^{(c - cf - 1)B} G_c.
-    M: f64,
-    /// Σ_{k=cb B}^{n+N-1} ρ^{k - cb B} y_k.
-    A_b: f64,
-    /// Sample times: x at absolute index i is q_c at tick i - 1 of this clock (tick 0 is the prefill).
-    clock: SampleClock,
-    out: Derivs,
+    bank: PreviewBank,
 }
 
 /// The coefficient b = Tc(1 - ρ)/dt - ρ as a function of x = dt/Tc: (1 - e^{-x})/x - e^{-x}, by its
@@ -179,80 +143,14 @@ impl PreviewFilter {
     ///
     /// Errors: `dt`, `Tc` or `horizon` not finite and positive, or more than [`MAX_PREVIEW_SAMPLES`].
     pub fn new(settings: PreviewSettings) -> Result<Self> {
-        let PreviewSettings { dt, Tc, horizon } = settings;
-        let bad = |reason: String| Error::Command {
-            reason: format!("preview filter: {reason}"),
-        };
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(bad(format!(
-                "sample period dt = {dt} s must be finite and > 0"
-            )));
-        }
-        if !(Tc.is_finite() && Tc > 0.0) {
-            return Err(bad(format!(
-                "time constant Tc = {Tc} s must be finite and > 0"
-            )));
-        }
-        let H = horizon.unwrap_or(4.0 * Tc);
-        if !(H.is_finite() && H > 0.0) {
-            return Err(bad(format!("horizon = {H} s must be finite and > 0")));
-        }
-        let Nf = (H / dt * (1.0 - 4.0 * f64::EPSILON)).ceil().max(1.0); // 4ε: 0.3/0.001 is not 300.000..01
-        if Nf > MAX_PREVIEW_SAMPLES as f64 {
-            return Err(bad(format!(
-                "horizon/dt = {Nf:.0} samples exceeds {MAX_PREVIEW_SAMPLES}"
-            )));
-        }
-        let N = Nf as usize;
-        let B = ((N as f64).sqrt().round() as usize).clamp(1, N);
-        let xr = dt / Tc;
-        let rho = (-xr).exp();
-        let b = b_coefficient(xr);
-        let a = -(-xr).exp_m1() - b;
-        let mut pow = Vec::with_capacity(N + B + 1);
-        let mut p = 1.0;
-        for j in 0..=N + B {
-            // Recomputed by exp every 64 steps, so each entry is within ~64 ulps.
-            if j % 64 == 0 {
-                p = (-(j as f64) * xr).exp();
-            }
-            pow.push(p);
-            p *= rho;
-        }
-        let (x_len, R_len, G_len) = (
-            (N + 2).next_power_of_two(),
-            (N + 2 * B + 1).next_power_of_two(),
-            (N / B + 3).next_power_of_two(),
-        );
         Ok(PreviewFilter {
-            dt,
-            Tc,
-            inv_Tc: 1.0 / Tc,
-            N,
-            B,
-            rho,
-            a,
-            b,
-            pow,
-            x: vec![0.0; x_len],
-            x_mask: x_len - 1,
-            R: vec![0.0; R_len],
-            R_mask: R_len - 1,
-            G: vec![0.0; G_len],
-            G_mask: G_len - 1,
-            n: 1,
-            cf: 0,
-            cb: 0,
-            M: 0.0,
-            A_b: 0.0,
-            clock: SampleClock::from_period(0.0, dt),
-            out: Derivs::default(),
+            bank: PreviewBank::new(settings, 1)?,
         })
     }
 
     /// Number of sample intervals N in the window (the horizon is N dt).
     pub fn len(&self) -> usize {
-        self.N
+        self.bank.len()
     }
 
     /// Always false: the window has at least one interval.
@@ -262,157 +160,45 @@ impl PreviewFilter {
 
     /// The horizon actually used, N dt (s).
     pub fn horizon(&self) -> f64 {
-        self.N as f64 * self.dt
+        self.bank.horizon()
     }
 
     /// The sample period dt (s).
     pub fn dt(&self) -> f64 {
-        self.dt
+        self.bank.dt()
     }
 
     /// The time constant Tc (s).
     pub fn Tc(&self) -> f64 {
-        self.Tc
+        self.bank.Tc()
     }
 
     /// ρ = e^{-dt/Tc}, the one-sample decay of the filter.
     pub fn rho(&self) -> f64 {
-        self.rho
-    }
-
-    /// The chunk length B of the sums (module documentation).
-    pub(crate) fn chunk_len(&self) -> usize {
-        self.B
-    }
-
-    /// The recursion's coefficients (a, b) (module documentation).
-    pub(crate) fn coefficients(&self) -> (f64, f64) {
-        (self.a, self.b)
-    }
-
-    /// ρ^j for j = 0..=N + B, as the filter tabulates them.
-    pub(crate) fn powers(&self) -> &[f64] {
-        &self.pow
+        self.bank.rho()
     }
 
     /// The current time t of the output (s).
     pub fn time(&self) -> f64 {
-        self.clock.time(self.n - 1)
+        self.bank.time()
     }
 
     /// The time whose command value the next [`tick`](Self::tick) needs: t + dt + N dt (s).
     pub fn next_sample_time(&self) -> f64 {
-        self.clock.time(self.n + self.N)
-    }
-
-    #[inline]
-    fn xs(&self, k: usize) -> f64 {
-        self.x[k & self.x_mask]
-    }
-
-    /// Segment value y_k = a x_k + b x_{k+1} (absolute k).
-    #[inline]
-    fn y(&self, k: usize) -> f64 {
-        self.a * self.xs(k) + self.b * self.xs(k + 1)
-    }
-
-    /// Suffix sums of chunk c from its end down to segment max(cB, lo); returns the chunk total if
-    /// the whole chunk was summed.
-    fn build_chunk(&mut self, c: usize, lo: usize) -> f64 {
-        let (start, end) = (c * self.B, (c + 1) * self.B);
-        let lo = lo.max(start);
-        let mut r = 0.0;
-        for k in (lo..end).rev() {
-            r = self.y(k) + self.rho * r;
-            self.R[k & self.R_mask] = r;
-        }
-        r
-    }
-
-    /// M from the stored chunk totals, O(N/B).
-    fn recompute_M(&mut self) {
-        let mut m = 0.0;
-        for c in self.cf + 1..self.cb {
-            m += self.pow[(c - self.cf - 1) * self.B] * self.G[c & self.G_mask];
-        }
-        self.M = m;
-    }
-
-    fn update_output(&mut self) {
-        let n = self.n;
-        let qf = self.R[n & self.R_mask]
-            + self.pow[(self.cf + 1) * self.B - n] * self.M
-            + self.pow[self.cb * self.B - n] * self.A_b
-            + self.pow[self.N] * self.xs(n + self.N);
-        let x0 = self.xs(n);
-        let qd = (qf - x0) * self.inv_Tc;
-        // Right limits (a tick on a command's breakpoint sees the new segment): q̇_c and q̈_c by one-sided
-        // differences of the current and later samples (`forward_derivs`).
-        let (qcd, qcdd) = forward_derivs(self.dt, self.N, |j| self.xs(n + j));
-        let qdd = (qd - qcd) * self.inv_Tc;
-        let qddd = (qdd - qcdd) * self.inv_Tc;
-        self.out = Derivs {
-            q: qf,
-            qd,
-            qdd,
-            qddd,
-        };
+        self.bank.next_sample_time()
     }
 
     /// Fills the window from the command: x_k = `qc`(t + k dt) for k = -1..=N, and sets the current time
     /// to `t` (s). Evaluates `qc` N + 2 times; allocates nothing.
     pub fn prefill(&mut self, t: f64, mut qc: impl FnMut(f64) -> f64) {
-        // Absolute sample index i holds q_c(t + (i - 1) dt); the current sample is i = n = 1.
-        self.clock = SampleClock::from_period(t, self.dt);
-        self.n = 1;
-        for i in 0..self.N + 2 {
-            self.x[i] = qc(self.clock.time_signed(i as i64 - 1));
-        }
-        self.rebuild();
-    }
-
-    /// Recomputes every sum from the samples (O(N)).
-    fn rebuild(&mut self) {
-        let (n, N, B) = (self.n, self.N, self.B);
-        self.cf = n / B;
-        self.cb = (n + N) / B;
-        for c in self.cf..self.cb {
-            let total = self.build_chunk(c, n);
-            self.G[c & self.G_mask] = total;
-        }
-        self.recompute_M();
-        let mut acc = 0.0;
-        for k in self.cb * B..n + N {
-            acc += self.pow[k - self.cb * B] * self.y(k);
-        }
-        self.A_b = acc;
-        self.update_output();
+        self.bank.prefill(t, |_, t| qc(t));
     }
 
     /// Advances time by dt, taking the new far sample `x_far` = q_c(t + dt + N dt) (the value at
     /// [`next_sample_time`](Self::next_sample_time) before the call), and updates the output.
     /// O(1), with an O(√N) tick once every B ticks; no allocation.
     pub fn tick(&mut self, x_far: f64) {
-        self.n += 1;
-        let (n, N, B) = (self.n, self.N, self.B);
-        self.x[(n + N) & self.x_mask] = x_far;
-        // The new segment n+N-1 (from x_{n+N-1} to x_{n+N}) joins the newest chunk.
-        let k = n + N - 1;
-        self.A_b += self.pow[k - self.cb * B] * self.y(k);
-        if k + 1 == (self.cb + 1) * B {
-            // Chunk cb is complete: its suffix sums, its total, and its place in M.
-            let c = self.cb;
-            let total = self.build_chunk(c, c * B);
-            self.G[c & self.G_mask] = total;
-            self.M += self.pow[(c - self.cf - 1) * B] * total;
-            self.cb += 1;
-            self.A_b = 0.0;
-        }
-        if n / B != self.cf {
-            self.cf = n / B;
-            self.recompute_M();
-        }
-        self.update_output();
+        self.bank.tick(&[x_far]);
     }
 
     /// q_f, q̇_f, q̈_f (and q⃛_f) at the current time (module documentation), right limits at a breakpoint
@@ -421,17 +207,12 @@ impl PreviewFilter {
     /// ~dt²/3 max|q⃛_c|/Tc (exact at a ramp's start on a sample; smeared over the next 2 dt by a kink
     /// between samples).
     pub fn output(&self) -> Derivs {
-        self.out
+        self.bank.output(0)
     }
 
     /// The exact backward pass over the window, O(N): the reference the fast sums are checked against.
     pub fn output_direct(&self) -> f64 {
-        let n = self.n;
-        let mut q = self.xs(n + self.N);
-        for k in (n..n + self.N).rev() {
-            q = self.y(k) + self.rho * q;
-        }
-        q
+        self.bank.output_direct(0)
     }
 }
 
@@ -625,7 +406,8 @@ mod tests {
             horizon: None,
         })
         .unwrap();
-        assert!((f.a + f.b + f.rho - 1.0).abs() < 1e-16);
+        let (a, b) = f.bank.coefficients();
+        assert!((a + b + f.rho() - 1.0).abs() < 1e-16);
         assert_eq!(f.len(), 1278); // ⌈4·0.319275/0.001⌉
         let f = PreviewFilter::new(PreviewSettings {
             dt: 1e-3,

@@ -2,8 +2,8 @@
 //! filters the command of every y-coordinate (§4.2), with one dt, one Tc and one horizon.
 //!
 //! A [`PreviewBank`] of m channels computes, channel by channel, exactly what m [`PreviewFilter`]s
-//! with the same settings compute: the same operations in the same order, so the outputs are equal
-//! bit for bit (tested). What differs is the layout. Each sample's values, suffix sums and chunk totals
+//! with the same settings compute (a [`PreviewFilter`] is a bank of one channel): the same operations
+//! in the same order, so the outputs are equal bit for bit (tested). What differs is the layout. Each sample's values, suffix sums and chunk totals
 //! for all channels are stored side by side ("structure of arrays"), and every step of a tick is one
 //! loop over the channels. That loop is vectorised, and its memory is read in rows. m separate filters
 //! would be m latency-bound chains through m sets of buffers. The filter's mathematics and its cost
@@ -12,7 +12,9 @@
 
 use crate::clock::SampleClock;
 use crate::error::{Error, Result};
-use crate::preview::{forward_derivs, PreviewFilter, PreviewSettings};
+#[cfg(doc)]
+use crate::preview::PreviewFilter;
+use crate::preview::{b_coefficient, forward_derivs, PreviewSettings, MAX_PREVIEW_SAMPLES};
 use crate::signal::Derivs;
 
 /// m online preview filters with one set of settings (see the module docs). Allocates only in
@@ -22,15 +24,21 @@ pub struct PreviewBank {
     /// Channels.
     m: usize,
     dt: f64,
+    Tc: f64,
+    /// 1/Tc (1/s): the output's derivatives are a chain of three products by it, where divisions
+    /// would be the longest part of a tick's filter update.
     inv_Tc: f64,
     N: usize,
     B: usize,
     rho: f64,
     a: f64,
     b: f64,
-    /// pow[j] = ρ^j, j = 0..=N + B (those of [`PreviewFilter`]).
+    /// pow[j] = ρ^j, j = 0..=N + B.
     pow: Vec<f64>,
-    /// Samples by absolute index k: channel c of sample k at `(k & x_mask) * m + c`.
+    /// Samples x at absolute indices n-1 ..= n+N, ring buffer: channel c of sample k at
+    /// `(k & x_mask) * m + c`. The rings' lengths are powers of two at least their spans, so that a
+    /// slot is a mask, not an integer division (measured, with one filter per coordinate: a 64-link
+    /// chain's control period 6-12% faster).
     x: Vec<f64>,
     x_mask: usize,
     /// Chunk suffix sums by absolute segment index, laid out as `x`.
@@ -57,16 +65,52 @@ pub struct PreviewBank {
 impl PreviewBank {
     /// `m` filters with these settings, all samples zero (call [`PreviewBank::prefill`] next).
     ///
-    /// Errors: those of [`PreviewFilter::new`], and `m = 0`.
+    /// Errors: `dt`, `Tc` or `horizon` not finite and positive, more than [`MAX_PREVIEW_SAMPLES`],
+    /// or `m = 0`.
     pub fn new(settings: PreviewSettings, m: usize) -> Result<PreviewBank> {
+        let PreviewSettings { dt, Tc, horizon } = settings;
+        let bad = |reason: String| Error::Command {
+            reason: format!("preview filter: {reason}"),
+        };
         if m == 0 {
-            return Err(Error::Command {
-                reason: "preview bank: it needs at least one channel".into(),
-            });
+            return Err(bad("a bank needs at least one channel".into()));
         }
-        // one filter's validation and coefficients, shared
-        let one = PreviewFilter::new(settings)?;
-        let (N, B) = (one.len(), one.chunk_len());
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(bad(format!(
+                "sample period dt = {dt} s must be finite and > 0"
+            )));
+        }
+        if !(Tc.is_finite() && Tc > 0.0) {
+            return Err(bad(format!(
+                "time constant Tc = {Tc} s must be finite and > 0"
+            )));
+        }
+        let H = horizon.unwrap_or(4.0 * Tc);
+        if !(H.is_finite() && H > 0.0) {
+            return Err(bad(format!("horizon = {H} s must be finite and > 0")));
+        }
+        let Nf = (H / dt * (1.0 - 4.0 * f64::EPSILON)).ceil().max(1.0); // 4ε: 0.3/0.001 is not 300.000..01
+        if Nf > MAX_PREVIEW_SAMPLES as f64 {
+            return Err(bad(format!(
+                "horizon/dt = {Nf:.0} samples exceeds {MAX_PREVIEW_SAMPLES}"
+            )));
+        }
+        let N = Nf as usize;
+        let B = ((N as f64).sqrt().round() as usize).clamp(1, N);
+        let xr = dt / Tc;
+        let rho = (-xr).exp();
+        let b = b_coefficient(xr);
+        let a = -(-xr).exp_m1() - b;
+        let mut pow = Vec::with_capacity(N + B + 1);
+        let mut p = 1.0;
+        for j in 0..=N + B {
+            // Recomputed by exp every 64 steps, so each entry is within ~64 ulps.
+            if j % 64 == 0 {
+                p = (-(j as f64) * xr).exp();
+            }
+            pow.push(p);
+            p *= rho;
+        }
         let (x_len, R_len, G_len) = (
             (N + 2).next_power_of_two(),
             (N + 2 * B + 1).next_power_of_two(),
@@ -74,14 +118,15 @@ impl PreviewBank {
         );
         Ok(PreviewBank {
             m,
-            dt: one.dt(),
-            inv_Tc: 1.0 / one.Tc(),
+            dt,
+            Tc,
+            inv_Tc: 1.0 / Tc,
             N,
             B,
-            rho: one.rho(),
-            a: one.coefficients().0,
-            b: one.coefficients().1,
-            pow: one.powers().to_vec(),
+            rho,
+            a,
+            b,
+            pow,
             x: vec![0.0; x_len * m],
             x_mask: x_len - 1,
             R: vec![0.0; R_len * m],
@@ -95,7 +140,7 @@ impl PreviewBank {
             A_b: vec![0.0; m],
             out: vec![Derivs::default(); m],
             r: vec![0.0; m],
-            clock: SampleClock::from_period(0.0, one.dt()),
+            clock: SampleClock::from_period(0.0, dt),
         })
     }
 
@@ -114,6 +159,32 @@ impl PreviewBank {
         false
     }
 
+    /// The horizon actually used, N dt (s).
+    pub fn horizon(&self) -> f64 {
+        self.N as f64 * self.dt
+    }
+
+    /// The sample period dt (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The time constant Tc (s).
+    pub fn Tc(&self) -> f64 {
+        self.Tc
+    }
+
+    /// ρ = e^{-dt/Tc}, the one-sample decay of the filters.
+    pub fn rho(&self) -> f64 {
+        self.rho
+    }
+
+    /// The recursion's coefficients (a, b) ([`crate::preview`]).
+    #[cfg(test)]
+    pub(crate) fn coefficients(&self) -> (f64, f64) {
+        (self.a, self.b)
+    }
+
     /// The current time t of the outputs (s).
     pub fn time(&self) -> f64 {
         self.clock.time(self.n - 1)
@@ -127,6 +198,18 @@ impl PreviewBank {
     /// Channel c's q_f, q̇_f, q̈_f, q⃛_f at the current time ([`PreviewFilter::output`]).
     pub fn output(&self, c: usize) -> Derivs {
         self.out[c]
+    }
+
+    /// Channel c's exact backward pass over the window, O(N): the reference the fast sums are
+    /// checked against ([`PreviewFilter::output_direct`]).
+    pub fn output_direct(&self, c: usize) -> f64 {
+        let (n, m, mask) = (self.n, self.m, self.x_mask);
+        let x = |k: usize| self.x[(k & mask) * m + c];
+        let mut q = x(n + self.N);
+        for k in (n..n + self.N).rev() {
+            q = (self.a * x(k) + self.b * x(k + 1)) + self.rho * q;
+        }
+        q
     }
 
     /// Fills every window from the commands: channel c's sample j is `qc(c, t + (j - 1) dt)`,
@@ -282,6 +365,7 @@ impl PreviewBank {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::preview::PreviewFilter;
 
     /// Channel c's command: a different mix of a ramp, a sine and steps for each channel.
     fn command(c: usize, t: f64) -> f64 {
@@ -291,8 +375,9 @@ mod tests {
             + if t > 0.37 * (k + 1.0) { 1.0 } else { 0.0 }
     }
 
-    /// The bank against one [`PreviewFilter`] per channel with the same settings: every output
-    /// equal bit for bit, tick after tick, over several turns of every ring.
+    /// The bank against one [`PreviewFilter`] (a bank of one) per channel with the same settings:
+    /// every output equal bit for bit, tick after tick, over several turns of every ring, so that
+    /// the channels of a bank are independent and its layout changes no result.
     fn equal_to_separate_filters(settings: PreviewSettings, m: usize, ticks: usize) {
         let mut bank = PreviewBank::new(settings, m).unwrap();
         let mut alone: Vec<PreviewFilter> = (0..m)
