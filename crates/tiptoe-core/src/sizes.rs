@@ -183,14 +183,14 @@ pub(crate) fn or_panic(r: Result<()>) {
     }
 }
 
-/// [`crate::crba`], checked: an [`Error::Size`] instead of a panic for a wrong `q` or workspace.
+/// [`crate::crba()`], checked: an [`Error::Size`] instead of a panic for a wrong `q` or workspace.
 pub fn try_crba<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
     workspace("crba", model, ws)?;
     joint_slice("crba", "q", model, q.len())?;
     Ok(crate::crba(model, ws, q))
 }
 
-/// [`crate::rnea`], checked: an [`Error::Size`] instead of a panic for a wrong slice or workspace.
+/// [`crate::rnea()`], checked: an [`Error::Size`] instead of a panic for a wrong slice or workspace.
 pub fn try_rnea<'w>(
     model: &Model,
     ws: &'w mut Workspace,

@@ -8,9 +8,9 @@
 //! The 2017 paper (§2) describes this family as "a three-term control law that seeks to control a
 //! fictitious output that is a linear combination of the robot's angular momentum about the support with
 //! a quantity whose derivative is algebraically related to the angular momentum", with "a
-//! one-dimensional zero dynamics" that is "provably stable but nevertheless take[s] some time to
+//! one-dimensional zero dynamics" that is "provably stable but nevertheless take\[s\] some time to
 //! settle". The 2005 abstract adds that the output comes from "a scalar function of the configuration
-//! variables ... [that] arises by partially integrating the conjugate momentum". The derivation below
+//! variables ... \[that\] arises by partially integrating the conjugate momentum". The derivation below
 //! follows that recipe for our robot; the 2005 article's own output, gains and examples were not
 //! available to us, so the output's exact form and every gain are ours.
 //!
