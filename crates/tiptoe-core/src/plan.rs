@@ -359,6 +359,12 @@ impl Plan {
         self.commands[k].eval(t)
     }
 
+    /// The value alone of coordinate k's command at t ([`Command::value`]: `command(k, t).q`, bit for
+    /// bit).
+    pub fn command_value(&self, k: usize, t: f64) -> f64 {
+        self.commands[k].value(t)
+    }
+
     /// The commands.
     pub fn commands(&self) -> &[Command] {
         &self.commands

@@ -907,7 +907,7 @@ impl ControlLaw for Featherstone {
     fn record(&self, t: f64, q: &[f64], _qd: &[f64], out: &mut [f64]) {
         let m = self.plan.len();
         for (k, o) in out[..m].iter_mut().enumerate() {
-            *o = self.plan.command(k, t).q;
+            *o = self.plan.command_value(k, t);
         }
         self.balance_motion().y_from_qa(&q[1..], &mut out[m..2 * m]);
     }

@@ -263,7 +263,7 @@ impl ControlLaw for Grizzle2005 {
     ) -> Result<(), ControlFailure> {
         check_input(s, 2, tau, signals, self.names.len())?;
         // the target: γ* at the balanced configuration of q2c
-        let q2c = self.command.eval(s.t).q;
+        let q2c = self.command.value(s.t);
         self.q_eq[1] = q2c;
         balance_q1_in_place(&self.model, &mut self.ws_eq, &mut self.q_eq)?;
         let gamma_err = (s.q[0] - self.q_eq[0]) + self.psi(q2c, s.q[1]);
