@@ -2,12 +2,16 @@
 //! filters the command of every y-coordinate (§4.2), with one dt, one Tc and one horizon.
 //!
 //! A [`PreviewBank`] of m channels computes, channel by channel, exactly what m [`PreviewFilter`]s
-//! with the same settings compute (a [`PreviewFilter`] is a bank of one channel): the same operations
-//! in the same order, so the outputs are equal bit for bit (tested). What differs is the layout. Each sample's values, suffix sums and chunk totals
-//! for all channels are stored side by side ("structure of arrays"), and every step of a tick is one
-//! loop over the channels. That loop is vectorised, and its memory is read in rows. m separate filters
-//! would be m latency-bound chains through m sets of buffers. The filter's mathematics and its cost
-//! per tick (O(1), with an O(√N) tick once per chunk) are those of [`crate::preview`].
+//! with the same settings would compute each alone (a [`PreviewFilter`] is a bank of one channel):
+//! the same operations in the same order, so the outputs are equal bit for bit (tested). What
+//! differs is the layout. Each sample's values, suffix sums and chunk totals for all channels are
+//! stored side by side ("structure of arrays"), and every step of a tick is one loop over the
+//! channels, which the compiler may vectorise and whose memory is read in rows, where m separate
+//! filters were m latency-bound chains through m sets of buffers (measured together with the far
+//! samples' command values computed alone: a 64-link chain's control period 18 % shorter, a 256-link
+//! one's 30 %, `cargo bench -p tiptoe-core --bench tick`). The
+//! filter's mathematics and its cost per tick (O(1), with an O(√N) tick once per chunk) are those of
+//! [`crate::preview`].
 #![allow(non_snake_case)]
 
 use crate::clock::SampleClock;
@@ -47,8 +51,8 @@ pub struct PreviewBank {
     /// Chunk totals by chunk index, laid out as `x`.
     G: Vec<f64>,
     G_mask: usize,
-    /// Absolute index of the current sample, the current chunk, the first incomplete chunk (as in
-    /// [`PreviewFilter`], shared by the channels).
+    /// Absolute index n of the current sample, the chunk cf containing segment n, and the first
+    /// incomplete chunk cb (containing segment n + N), shared by the channels.
     n: usize,
     cf: usize,
     cb: usize,
