@@ -39,42 +39,15 @@
 
 use crate::clock::SampleClock;
 use crate::error::{Error, Result};
-use crate::preview_bank::PreviewBank;
+use crate::preview_bank::{b_coefficient, forward_derivs, PreviewBank};
+pub use crate::preview_bank::{PreviewSettings, MAX_PREVIEW_SAMPLES};
 use crate::signal::Derivs;
-use serde::{Deserialize, Serialize};
 
 /// The fraction 1 - e^{-horizon/Tc} of the ideal (infinite-horizon) acausal filter's effect captured by
 /// looking ahead `horizon` (s) with time constant `Tc` (s) (§4.3): 95.0% for 3Tc, 98.2% for 4Tc.
 pub fn coverage(horizon: f64, Tc: f64) -> f64 {
     -(-horizon / Tc).exp_m1()
 }
-
-/// Settings of a [`PreviewFilter`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PreviewSettings {
-    /// Sample period of the command samples = control period (s).
-    pub dt: f64,
-    /// Time constant of the filter (s) (the natural time constant of toppling, Eqs. 17, 19 and 20).
-    pub Tc: f64,
-    /// Look-ahead (s); `None` means 4 Tc (98.2% coverage, §4.3). Rounded up to a whole number of samples.
-    #[serde(default)]
-    pub horizon: Option<f64>,
-}
-
-impl Default for PreviewSettings {
-    /// 1 kHz, Tc of the flywheel on a stick at q1 = 0 (0.319275 s, §5.1), horizon 4 Tc.
-    fn default() -> Self {
-        PreviewSettings {
-            dt: 1e-3,
-            Tc: 0.319275,
-            horizon: None,
-        }
-    }
-}
-
-/// Largest number of samples N a preview filter may hold.
-pub const MAX_PREVIEW_SAMPLES: usize = 50_000_000;
 
 /// The on-line acausal filter (see the module documentation).
 ///
@@ -89,53 +62,6 @@ pub const MAX_PREVIEW_SAMPLES: usize = 50_000_000;
 #[derive(Debug, Clone)]
 pub struct PreviewFilter {
     bank: PreviewBank,
-}
-
-/// The coefficient b = Tc(1 - ρ)/dt - ρ as a function of x = dt/Tc: (1 - e^{-x})/x - e^{-x}, by its
-/// series Σ_{n≥1} (-1)^{n+1} n xⁿ/(n+1)! for small x (the direct form cancels ~log10(2/x) digits).
-pub(crate) fn b_coefficient(x: f64) -> f64 {
-    if x > 0.5 {
-        return -(-x).exp_m1() / x - (-x).exp();
-    }
-    // 20 terms: the last is < 0.5²⁰·20/21! ≈ 4e-25.
-    let mut term = 1.0; // xⁿ/(n+1)! for n = 0
-    let mut sum = 0.0;
-    for n in 1..=20 {
-        term *= x / (n + 1) as f64;
-        let s = if n % 2 == 1 { 1.0 } else { -1.0 };
-        sum += s * n as f64 * term;
-    }
-    sum
-}
-
-/// q̇_c(t⁺) and q̈_c(t⁺) from the samples x(j) = q_c(t + j dt), j = 0..=`N`, by one-sided (forward)
-/// differences, second-order accurate where q_c is smooth (errors dt²/3 |q⃛_c| and 11/12 dt² |q_c⁗|):
-///
-/// q̇_c ≈ (-3 x0 + 4 x1 - x2)/(2 dt),   q̈_c ≈ (2 x0 - 5 x1 + 4 x2 - x3)/dt².
-///
-/// They use no sample before t, so a tick that falls on a breakpoint of the command (a ramp's start, a
-/// step) gets the right limit: exact for a ramp, 0 for q̈_c on a ramp or a hold. (Central differences would
-/// give the mean of the two sides.) With fewer than 3 samples ahead they drop to first order.
-#[inline(always)]
-pub(crate) fn forward_derivs(dt: f64, N: usize, x: impl Fn(usize) -> f64) -> (f64, f64) {
-    let (x0, x1) = (x(0), x(1));
-    match N {
-        0 | 1 => ((x1 - x0) / dt, 0.0),
-        2 => {
-            let x2 = x(2);
-            (
-                (-3.0 * x0 + 4.0 * x1 - x2) / (2.0 * dt),
-                (x0 - 2.0 * x1 + x2) / (dt * dt),
-            )
-        }
-        _ => {
-            let (x2, x3) = (x(2), x(3));
-            (
-                (-3.0 * x0 + 4.0 * x1 - x2) / (2.0 * dt),
-                (2.0 * x0 - 5.0 * x1 + 4.0 * x2 - x3) / (dt * dt),
-            )
-        }
-    }
 }
 
 impl PreviewFilter {

@@ -1,25 +1,97 @@
 //! Many online preview filters that share their settings, ticked together: the paper's controller
 //! filters the command of every y-coordinate (§4.2), with one dt, one Tc and one horizon.
 //!
-//! A [`PreviewBank`] of m channels computes, channel by channel, exactly what m [`PreviewFilter`]s
-//! with the same settings would compute each alone (a [`PreviewFilter`] is a bank of one channel):
-//! the same operations in the same order, so the outputs are equal bit for bit (tested). What
-//! differs is the layout. Each sample's values, suffix sums and chunk totals for all channels are
-//! stored side by side ("structure of arrays"), and every step of a tick is one loop over the
-//! channels, which the compiler may vectorise and whose memory is read in rows, where m separate
-//! filters were m latency-bound chains through m sets of buffers (measured together with the far
-//! samples' command values computed alone: a 64-link chain's control period 18 % shorter, a 256-link
-//! one's 30 %, `cargo bench -p tiptoe-core --bench tick`). The
-//! filter's mathematics and its cost per tick (O(1), with an O(√N) tick once per chunk) are those of
-//! [`crate::preview`].
+//! A [`PreviewBank`] of m channels computes, channel by channel, exactly what m `PreviewFilter`s
+//! ([`crate::preview`]) with the same settings would compute each alone (a `PreviewFilter` is a bank
+//! of one channel): the same operations in the same order, so the outputs are equal bit for bit
+//! (tested). What differs is the layout. Each sample's values, suffix sums and chunk totals for all
+//! channels are stored side by side ("structure of arrays"), and every step of a tick is one loop
+//! over the channels, which the compiler may vectorise and whose memory is read in rows, where m
+//! separate filters were m latency-bound chains through m sets of buffers (measured together with the
+//! far samples' command values computed alone: a 64-link chain's control period 18 % shorter, a
+//! 256-link one's 30 %, `cargo bench -p tiptoe-core --bench tick`). The filter's mathematics and its
+//! cost per tick (O(1), with an O(√N) tick once per chunk) are those of the `preview` module's
+//! documentation; its settings, the coefficient b and the one-sided differences live here, below it.
 #![allow(non_snake_case)]
 
 use crate::clock::SampleClock;
 use crate::error::{Error, Result};
-#[cfg(doc)]
-use crate::preview::PreviewFilter;
-use crate::preview::{b_coefficient, forward_derivs, PreviewSettings, MAX_PREVIEW_SAMPLES};
 use crate::signal::Derivs;
+use serde::{Deserialize, Serialize};
+
+/// Settings of a `PreviewFilter` or a [`PreviewBank`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PreviewSettings {
+    /// Sample period of the command samples = control period (s).
+    pub dt: f64,
+    /// Time constant of the filter (s) (the natural time constant of toppling, Eqs. 17, 19 and 20).
+    pub Tc: f64,
+    /// Look-ahead (s); `None` means 4 Tc (98.2% coverage, §4.3). Rounded up to a whole number of samples.
+    #[serde(default)]
+    pub horizon: Option<f64>,
+}
+
+impl Default for PreviewSettings {
+    /// 1 kHz, Tc of the flywheel on a stick at q1 = 0 (0.319275 s, §5.1), horizon 4 Tc.
+    fn default() -> Self {
+        PreviewSettings {
+            dt: 1e-3,
+            Tc: 0.319275,
+            horizon: None,
+        }
+    }
+}
+
+/// Largest number of samples N a preview filter may hold.
+pub const MAX_PREVIEW_SAMPLES: usize = 50_000_000;
+
+/// The coefficient b = Tc(1 - ρ)/dt - ρ as a function of x = dt/Tc: (1 - e^{-x})/x - e^{-x}, by its
+/// series Σ_{n≥1} (-1)^{n+1} n xⁿ/(n+1)! for small x (the direct form cancels ~log10(2/x) digits).
+pub(crate) fn b_coefficient(x: f64) -> f64 {
+    if x > 0.5 {
+        return -(-x).exp_m1() / x - (-x).exp();
+    }
+    // 20 terms: the last is < 0.5²⁰·20/21! ≈ 4e-25.
+    let mut term = 1.0; // xⁿ/(n+1)! for n = 0
+    let mut sum = 0.0;
+    for n in 1..=20 {
+        term *= x / (n + 1) as f64;
+        let s = if n % 2 == 1 { 1.0 } else { -1.0 };
+        sum += s * n as f64 * term;
+    }
+    sum
+}
+
+/// q̇_c(t⁺) and q̈_c(t⁺) from the samples x(j) = q_c(t + j dt), j = 0..=`N`, by one-sided (forward)
+/// differences, second-order accurate where q_c is smooth (errors dt²/3 |q⃛_c| and 11/12 dt² |q_c⁗|):
+///
+/// q̇_c ≈ (-3 x0 + 4 x1 - x2)/(2 dt),   q̈_c ≈ (2 x0 - 5 x1 + 4 x2 - x3)/dt².
+///
+/// They use no sample before t, so a tick that falls on a breakpoint of the command (a ramp's start, a
+/// step) gets the right limit: exact for a ramp, 0 for q̈_c on a ramp or a hold. (Central differences would
+/// give the mean of the two sides.) With fewer than 3 samples ahead they drop to first order.
+#[inline(always)]
+pub(crate) fn forward_derivs(dt: f64, N: usize, x: impl Fn(usize) -> f64) -> (f64, f64) {
+    let (x0, x1) = (x(0), x(1));
+    match N {
+        0 | 1 => ((x1 - x0) / dt, 0.0),
+        2 => {
+            let x2 = x(2);
+            (
+                (-3.0 * x0 + 4.0 * x1 - x2) / (2.0 * dt),
+                (x0 - 2.0 * x1 + x2) / (dt * dt),
+            )
+        }
+        _ => {
+            let (x2, x3) = (x(2), x(3));
+            (
+                (-3.0 * x0 + 4.0 * x1 - x2) / (2.0 * dt),
+                (2.0 * x0 - 5.0 * x1 + 4.0 * x2 - x3) / (dt * dt),
+            )
+        }
+    }
+}
 
 /// m online preview filters with one set of settings (see the module docs). Allocates only in
 /// [`PreviewBank::new`].
@@ -199,13 +271,13 @@ impl PreviewBank {
         self.clock.time(self.n + self.N)
     }
 
-    /// Channel c's q_f, q̇_f, q̈_f, q⃛_f at the current time ([`PreviewFilter::output`]).
+    /// Channel c's q_f, q̇_f, q̈_f, q⃛_f at the current time (`PreviewFilter::output`).
     pub fn output(&self, c: usize) -> Derivs {
         self.out[c]
     }
 
     /// Channel c's exact backward pass over the window, O(N): the reference the fast sums are
-    /// checked against ([`PreviewFilter::output_direct`]).
+    /// checked against (`PreviewFilter::output_direct`).
     pub fn output_direct(&self, c: usize) -> f64 {
         let (n, m, mask) = (self.n, self.m, self.x_mask);
         let x = |k: usize| self.x[(k & mask) * m + c];
@@ -298,7 +370,7 @@ impl PreviewBank {
 
     /// Advances time by dt, taking each channel's new far sample `x_far[c]` = q_c(t + dt + N dt) (at
     /// [`PreviewBank::next_sample_time`] before the call), and updates the outputs
-    /// ([`PreviewFilter::tick`], channel by channel). Panics unless `x_far.len()` is the number of
+    /// (`PreviewFilter::tick`, channel by channel). Panics unless `x_far.len()` is the number of
     /// channels.
     pub fn tick(&mut self, x_far: &[f64]) {
         assert_eq!(
@@ -379,7 +451,7 @@ mod tests {
             + if t > 0.37 * (k + 1.0) { 1.0 } else { 0.0 }
     }
 
-    /// The bank against one [`PreviewFilter`] (a bank of one) per channel with the same settings:
+    /// The bank against one `PreviewFilter` (a bank of one) per channel with the same settings:
     /// every output equal bit for bit, tick after tick, over several turns of every ring, so that
     /// the channels of a bank are independent and its layout changes no result.
     fn equal_to_separate_filters(settings: PreviewSettings, m: usize, ticks: usize) {
