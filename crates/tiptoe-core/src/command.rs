@@ -479,30 +479,17 @@ impl Command {
         self.value_of_piece(self.piece_index(t), t)
     }
 
-    /// [`Command::value`] for a caller whose times only grow (the preview's far sample, tick after
-    /// tick): the search for t's piece starts at `*hint`, the piece of the caller's last time, and
-    /// leaves t's piece there. The same value, bit for bit; a later t costs no binary search.
+    /// [`Command::value`] for a caller whose times come close together (the preview's far sample,
+    /// tick after tick): t's piece is looked for first at `*hint`, the piece of the caller's last
+    /// time, and the next ([`piece_near`]), and left there. The same value, bit for bit.
     pub fn value_onward(&self, hint: &mut usize, t: f64) -> f64 {
         if t.is_nan() {
             return f64::NAN;
         }
-        let p = &self.pieces;
-        let k = match p.get(*hint) {
-            // t's piece is the last one starting at or before t, from the hint on
-            Some(h) if h.t <= t => {
-                let mut k = *hint;
-                while p.get(k + 1).is_some_and(|next| next.t <= t) {
-                    k += 1;
-                }
-                *hint = k;
-                Some(k)
-            }
-            _ => {
-                let k = self.piece_index(t);
-                *hint = k.unwrap_or(0);
-                k
-            }
-        };
+        let k = piece_near(&self.pieces, |p| p.t, *hint, t);
+        if let Some(k) = k {
+            *hint = k;
+        }
         self.value_of_piece(k, t)
     }
 
@@ -544,6 +531,27 @@ impl Command {
         }
         let k = self.pieces.partition_point(|p| p.t < t).checked_sub(1);
         self.eval_piece(k, t)
+    }
+}
+
+/// The last of `pieces` that starts at or before `t` (`None` before the first), for a caller whose
+/// times come close together: the piece `hint` or the next if `t` falls in it, else by binary
+/// search. `start` gives a piece's start time (s), increasing along the slice. Shared by
+/// [`Command::value_onward`] and the exact filter, whose pieces are a command's.
+pub(crate) fn piece_near<P>(
+    pieces: &[P],
+    start: impl Fn(&P) -> f64,
+    hint: usize,
+    t: f64,
+) -> Option<usize> {
+    let started = |k: usize| pieces.get(k).is_some_and(|p| start(p) <= t);
+    let within = |k: usize| started(k) && !started(k + 1);
+    if within(hint) {
+        Some(hint)
+    } else if within(hint + 1) {
+        Some(hint + 1)
+    } else {
+        pieces.partition_point(|p| start(p) <= t).checked_sub(1)
     }
 }
 

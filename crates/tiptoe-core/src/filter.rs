@@ -24,7 +24,7 @@
 //! The on-line filter for a robot, fed with samples of the future command, is in [`crate::preview`].
 #![allow(non_snake_case)]
 
-use crate::command::{Command, Piece};
+use crate::command::{piece_near, Command, Piece};
 use crate::error::{Error, Result};
 use crate::signal::Derivs;
 
@@ -308,15 +308,7 @@ impl ExactFilter {
     /// The last piece starting at or before `t` (`None` before the first): the hint's piece or the
     /// next where `t` falls in them, else by binary search.
     fn piece_at(&self, t: f64) -> Option<usize> {
-        let h = self.hint.get();
-        let within = |k: usize| self.pieces.get(k).is_some_and(|p| p.t <= t && t < p.t_next);
-        let k = if within(h) {
-            Some(h)
-        } else if within(h + 1) {
-            Some(h + 1)
-        } else {
-            self.pieces.partition_point(|p| p.t <= t).checked_sub(1)
-        };
+        let k = piece_near(&self.pieces, |p| p.t, self.hint.get(), t);
         if let Some(k) = k {
             self.hint.set(k);
         }
