@@ -10,7 +10,7 @@
 //! ```
 //!
 //! Joints 0 and 1 are ancestors of every body, so rows 0 and 1 are the momenta of the subtrees: one
-//! composite inertia `I^c_j` per body, O(n) ([`composite_forces`]). C = RNEA(q, q̇, 0) is O(n). With
+//! composite inertia `I^c_j` per body, O(n) ([`composite_forces`](crate::crba::composite_forces)). C = RNEA(q, q̇, 0) is O(n). With
 //! q̈ = (0, q̈1, G ÿ) the actuated torques are rows 2..n of τ = H q̈ + C, which inverse dynamics gives in
 //! O(n) without forming H (book §5.3, Table 5.2, with the velocity and gravity terms already in C):
 //!
@@ -30,10 +30,8 @@
 #![allow(non_snake_case)]
 
 use crate::balance::{Balance, BalanceMotion};
-use crate::crba::{composite_forces, composite_inertia};
-use crate::kinematics::position_kinematics;
 use crate::model::{subtree_sums, Model};
-use crate::rnea::newton_euler;
+use crate::rnea::bias_and_inertia;
 use crate::spatial::{Force, Motion};
 use crate::workspace::Workspace;
 use crate::Result;
@@ -88,15 +86,7 @@ pub struct Eq49 {
 /// `F_j = I^c_j s_j` (rows 0 and 1 of H), and with [`TorquePath::FullH`] the whole H. O(n) with
 /// [`TorquePath::Recursive`]. `q`, `qd` are q1..qn.
 pub fn momentum_rows(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64], path: TorquePath) {
-    position_kinematics(model, ws, q);
-    newton_euler(model, ws, qd, None, model.gravity);
-    for ((C, s), f) in ws.C.iter_mut().zip(&ws.S).zip(&ws.f) {
-        *C = s.dot(*f);
-    }
-    match path {
-        TorquePath::FullH => composite_inertia(model, ws),
-        TorquePath::Recursive => composite_forces(model, ws),
-    }
+    bias_and_inertia("momentum_rows", model, ws, q, qd, path == TorquePath::FullH);
 }
 
 /// Eq 49: q̈1 and ÿ2 from rows 0 and 1 for the [`Demand`] (L⃛ and ÿ3), then the actuated torques τ2..τn

@@ -52,49 +52,92 @@ pub fn position_kinematics(model: &Model, ws: &mut Workspace, q: &[f64]) {
     for i in 1..nb {
         let p = parent[i];
         assert!(p < i); // a valid Model's order (and it spares the bounds checks below)
-        let theta_j = theta[p] + angle[i];
-        (theta[i], cs[i]) = match joint[i] {
-            Joint::Revolute => {
-                let theta_i = theta_j + q[i - 1];
-                let (s, c) = theta_i.sin_cos();
-                (theta_i, (c, s))
-            }
-            Joint::PrismaticX | Joint::PrismaticY => {
-                // joint frame orientation: parent's rotated by the fixed joint angle
-                let (cp, sp) = cs[p];
-                let (ca, sa) = angle_cs[i];
-                (theta_j, (cp * ca - sp * sa, sp * ca + cp * sa))
-            }
-        };
+        (theta[i], cs[i]) = body_angle(joint[i], theta[p], cs[p], angle[i], angle_cs[i], q[i - 1]);
     }
     for i in 1..nb {
         let p = parent[i];
         assert!(p < i);
-        let (cp, sp) = cs[p];
-        let op = origin[p];
-        let at = rotate(cp, sp, at[i]);
-        let pj = [op[0] + at[0], op[1] + at[1]];
-        let (c, s) = cs[i];
-        let qi = q[i - 1];
-        let (o, axis) = match joint[i] {
-            Joint::Revolute => (pj, Motion([1.0, pj[1], -pj[0]])),
-            Joint::PrismaticX | Joint::PrismaticY => {
-                let d = if joint[i] == Joint::PrismaticX {
-                    [c, s]
-                } else {
-                    [-s, c]
-                };
-                (
-                    [pj[0] + qi * d[0], pj[1] + qi * d[1]],
-                    Motion([0.0, d[0], d[1]]),
-                )
-            }
+        let b = Body {
+            joint: joint[i],
+            at: at[i],
+            mass: mass[i],
+            com: com[i],
+            inertia: inertia[i],
         };
-        origin[i] = o;
-        S[i] = axis;
-        let c_b = rotate(c, s, com[i]);
-        I[i] = Inertia::from_com(mass[i], [o[0] + c_b[0], o[1] + c_b[1]], inertia[i]);
+        (origin[i], S[i], I[i]) = body_pose(&b, cs[p], origin[p], cs[i], q[i - 1]);
     }
+}
+
+/// Body i's absolute angle θ_i and its (cos, sin), from its parent's θ and (cos, sin), its fixed joint
+/// angle (and that angle's (cos, sin)) and its joint variable q_i: the first pass of
+/// [`position_kinematics`], one body.
+#[inline(always)]
+pub(crate) fn body_angle(
+    joint: Joint,
+    theta_p: f64,
+    cs_p: (f64, f64),
+    angle: f64,
+    angle_cs: (f64, f64),
+    q: f64,
+) -> (f64, (f64, f64)) {
+    let theta_j = theta_p + angle;
+    match joint {
+        Joint::Revolute => {
+            let theta_i = theta_j + q;
+            let (s, c) = theta_i.sin_cos();
+            (theta_i, (c, s))
+        }
+        Joint::PrismaticX | Joint::PrismaticY => {
+            // joint frame orientation: parent's rotated by the fixed joint angle
+            let (cp, sp) = cs_p;
+            let (ca, sa) = angle_cs;
+            (theta_j, (cp * ca - sp * sa, sp * ca + cp * sa))
+        }
+    }
+}
+
+/// What of a body the second pass of [`position_kinematics`] reads from the model.
+#[derive(Clone, Copy)]
+pub(crate) struct Body {
+    pub joint: Joint,
+    pub at: [f64; 2],
+    pub mass: f64,
+    pub com: [f64; 2],
+    pub inertia: f64,
+}
+
+/// Body i's origin, joint axis `s_i` and inertia in world coordinates, from its parent's pose (cos, sin
+/// and origin), its own (cos, sin) and q_i: the second pass of [`position_kinematics`], one body.
+#[inline(always)]
+pub(crate) fn body_pose(
+    b: &Body,
+    cs_p: (f64, f64),
+    origin_p: [f64; 2],
+    cs: (f64, f64),
+    q: f64,
+) -> ([f64; 2], Motion, Inertia) {
+    let (cp, sp) = cs_p;
+    let op = origin_p;
+    let at = rotate(cp, sp, b.at);
+    let pj = [op[0] + at[0], op[1] + at[1]];
+    let (c, s) = cs;
+    let (o, axis) = match b.joint {
+        Joint::Revolute => (pj, Motion([1.0, pj[1], -pj[0]])),
+        Joint::PrismaticX | Joint::PrismaticY => {
+            let d = if b.joint == Joint::PrismaticX {
+                [c, s]
+            } else {
+                [-s, c]
+            };
+            (
+                [pj[0] + q * d[0], pj[1] + q * d[1]],
+                Motion([0.0, d[0], d[1]]),
+            )
+        }
+    };
+    let c_b = rotate(c, s, b.com);
+    let I = Inertia::from_com(b.mass, [o[0] + c_b[0], o[1] + c_b[1]], b.inertia);
+    (o, axis, I)
 }
 
 /// Body velocities `v_i = v_λ(i) + s_i q̇_i` (world coordinates); call after [`position_kinematics`].
