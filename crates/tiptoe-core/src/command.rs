@@ -481,7 +481,7 @@ impl Command {
 
     /// [`Command::value`] for a caller whose times come close together (the preview's far sample,
     /// tick after tick): t's piece is looked for first at `*hint`, the piece of the caller's last
-    /// time, and the next ([`piece_near`]), and left there. The same value, bit for bit.
+    /// time, and the next (`piece_near`), and left there. The same value, bit for bit.
     pub fn value_onward(&self, hint: &mut usize, t: f64) -> f64 {
         if t.is_nan() {
             return f64::NAN;
