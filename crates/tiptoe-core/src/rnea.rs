@@ -142,7 +142,7 @@ pub(crate) fn bias_and_inertia(
 /// and the same sums in the same order, so every result is bit for bit the generic one (tested). With
 /// the size and the parents (i - 1) known when compiling, the loops unroll and each body's values pass
 /// to the next in registers, not through the workspace; the results are written to the workspace
-/// once, at the end. Measured with `cargo bench -p tiptoe-core --bench dynamics -- h_and_c/` (idle,
+/// once each, the poses as soon as they are known. Measured with `cargo bench -p tiptoe-core --bench dynamics -- h_and_c/` (idle,
 /// 2026-12-15 22:35 UTC): the flywheel's H and C from 80 to 65 ns, the triple pendulum's from 99 to
 /// 86 ns; a Fig 5 run, which computes them at every stage and output row, 7 % faster.
 #[inline(never)]
@@ -195,6 +195,14 @@ fn short_chain<const NB: usize>(
         };
         (origin[i], S[i], I[i]) = body_pose(&b, cs[i - 1], origin[i - 1], cs[i], q[i - 1]);
     }
+    // the poses out now, well before a caller reads them (a load that straddles two stores still on
+    // their way to the cache waits for them: the balance model's reads of the axes did, a tenth of
+    // the triple pendulum's control period, when every result went out at the end)
+    out(&mut ws.theta, &theta);
+    out(&mut ws.cs, &cs);
+    out(&mut ws.origin, &origin);
+    out(&mut ws.S, &S);
+    out(&mut ws.I, &I);
     let mut v = [Motion::ZERO; NB];
     let mut a = [Motion::ZERO; NB];
     let mut f = [Force::default(); NB];
@@ -231,16 +239,19 @@ fn short_chain<const NB: usize>(
         C[i] = S[i].dot(f[i]);
     }
     ws.C.as_mut_slice()[..NB].copy_from_slice(&C);
-    ws.theta[..NB].copy_from_slice(&theta);
-    ws.cs[..NB].copy_from_slice(&cs);
-    ws.origin[..NB].copy_from_slice(&origin);
-    ws.S[..NB].copy_from_slice(&S);
-    ws.I[..NB].copy_from_slice(&I);
-    ws.v[..NB].copy_from_slice(&v);
-    ws.a[..NB].copy_from_slice(&a);
-    ws.f[..NB].copy_from_slice(&f);
-    ws.IC[..NB].copy_from_slice(&IC);
-    ws.F[..NB].copy_from_slice(&F);
+    out(&mut ws.v, &v);
+    out(&mut ws.a, &a);
+    out(&mut ws.f, &f);
+    out(&mut ws.IC, &IC);
+    out(&mut ws.F, &F);
+}
+
+/// `x[..NB] = y`, body by body.
+#[inline(always)]
+fn out<T: Copy, const NB: usize>(x: &mut [T], y: &[T; NB]) {
+    for (x, y) in x[..NB].iter_mut().zip(y) {
+        *x = *y;
+    }
 }
 
 #[cfg(test)]
