@@ -64,6 +64,7 @@ pub mod preview;
 pub mod preview_bank;
 pub mod riccati;
 pub mod rnea;
+pub mod short;
 pub mod signal;
 pub mod sizes;
 pub mod spatial;

@@ -67,7 +67,9 @@ fn joint_slice_error(
 /// The workspace was made for `model` (or a model with the same tree).
 #[inline]
 pub(crate) fn workspace(function: &'static str, model: &Model, ws: &Workspace) -> Result<()> {
-    if ws.H.nrows() == model.parent.len() && ws.parent[..] == model.parent[..] {
+    if ws.H.nrows() == model.parent.len()
+        && ((ws.chain && model.is_chain()) || ws.parent[..] == model.parent[..])
+    {
         Ok(())
     } else {
         workspace_error(function, model, ws)

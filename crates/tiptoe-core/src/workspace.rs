@@ -48,6 +48,9 @@ pub struct Workspace {
     /// The parent of each body of the model this workspace was made for, so that the algorithms can
     /// refuse a workspace of another model ([`crate::sizes`]).
     pub(crate) parent: Vec<usize>,
+    /// Whether that tree is a chain: two chains of as many bodies have the same tree, so the check
+    /// needs no comparison of the parents.
+    pub(crate) chain: bool,
 }
 
 impl Workspace {
@@ -73,6 +76,7 @@ impl Workspace {
             chol: DMatrix::zeros(nb - 1, nb - 1),
             qdd: DVector::zeros(nb - 1),
             parent: model.parent.clone(),
+            chain: model.is_chain(),
         }
     }
 }

@@ -8,6 +8,7 @@
 use tiptoe_core::balance::com_and_velocity_gain;
 use tiptoe_core::crba::composite_forces;
 use tiptoe_core::kinematics::{point_world, position_kinematics};
+use tiptoe_core::short::copy;
 use tiptoe_core::{
     forward_dynamics_from_h_and_c, h_and_c, summary, BalanceMotion, Model, Workspace,
 };
@@ -128,8 +129,8 @@ impl TreePlant {
         if !self.holds(q, qd) {
             h_and_c(&self.model, &mut self.ws, q, qd);
             let n = q.len();
-            self.memo[..n].copy_from_slice(q);
-            self.memo[n..].copy_from_slice(qd);
+            copy(&mut self.memo[..n], q);
+            copy(&mut self.memo[n..], qd);
             self.memo_valid = true;
         }
     }
@@ -158,11 +159,11 @@ impl Plant for TreePlant {
     ) -> Result<(), String> {
         // joint 1 is passive
         self.tau_full[0] = 0.0;
-        self.tau_full[1..].copy_from_slice(tau);
+        copy(&mut self.tau_full[1..], tau);
         self.dynamics_at(q, qd);
         let a = forward_dynamics_from_h_and_c(&self.model, &mut self.ws, &self.tau_full)
             .map_err(|e| e.to_string())?;
-        qdd.copy_from_slice(a);
+        copy(qdd, a);
         Ok(())
     }
 

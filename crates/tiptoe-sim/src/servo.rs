@@ -39,6 +39,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
 use tiptoe_core::clock::SampleClock;
+use tiptoe_core::short::copy;
 use tiptoe_core::{ControlFailure, ControlLaw, Sensed, Workspace};
 
 /// How the law is evaluated.
@@ -250,8 +251,8 @@ impl<'l, L: ControlLaw + ?Sized> Servo<'l, L> {
     /// The sensed state of the true state x = (q, q̇), into the servo's buffers.
     fn sense(&mut self, x: &[f64]) {
         let n = self.n;
-        self.sensed_q.copy_from_slice(&x[..n]);
-        self.sensed_qd.copy_from_slice(&x[n..]);
+        copy(&mut self.sensed_q, &x[..n]);
+        copy(&mut self.sensed_qd, &x[n..]);
         self.sensed_q[0] += self.q1_bias + self.q1_noise;
         self.sensed_qd[0] += self.qd1_noise;
     }

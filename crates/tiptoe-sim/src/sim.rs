@@ -21,6 +21,7 @@ use crate::servo::{BeforeFirstOutput, Servo, ServoSettings, Timing, TorqueLimit}
 use crate::trajectory::Trajectory;
 use serde::Serialize;
 use tiptoe_core::clock::SampleClock;
+use tiptoe_core::short::copy;
 use tiptoe_core::{balanced_q1, ControlFailure, ControlLaw, Workspace};
 
 /// How a run ended.
@@ -185,13 +186,13 @@ impl<P: Plant, L: ControlLaw + ?Sized> OdeSystem for ClosedLoop<'_, '_, P, L> {
             }
         }
         let tau = self.servo.actuate(&x[n..]);
-        dx[..n].copy_from_slice(&x[n..]);
+        copy(&mut dx[..n], &x[n..]);
         match self
             .plant
             .forward_dynamics(&x[..n], &x[n..], tau, &mut self.qdd)
         {
             Ok(()) => {
-                dx[n..].copy_from_slice(&self.qdd);
+                copy(&mut dx[n..], &self.qdd);
                 Control::Continue
             }
             Err(why) => {

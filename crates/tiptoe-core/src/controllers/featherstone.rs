@@ -61,6 +61,7 @@ use crate::design::{
 use crate::error::{Error, Result, Unbalanceable};
 use crate::model::Model;
 use crate::plan::Plan;
+use crate::short::copy;
 use crate::signal::Derivs;
 use crate::workspace::Workspace;
 use serde::Serialize;
@@ -631,7 +632,7 @@ impl Featherstone {
         s: &Sensed,
         given: Option<&mut Workspace>,
     ) -> Result<f64, ControlFailure> {
-        self.q_corrected.copy_from_slice(s.q);
+        copy(&mut self.q_corrected, s.q);
         self.q_corrected[0] -= self.state.q1_bias;
         let k = self.control_index();
         let ws = match given {
@@ -652,8 +653,8 @@ impl Featherstone {
         let c = &mut self.cache;
         c.valid = true;
         c.t = s.t;
-        c.q.copy_from_slice(s.q);
-        c.qd.copy_from_slice(s.qd);
+        copy(&mut c.q, s.q);
+        copy(&mut c.qd, s.qd);
         c.q1_bias = self.state.q1_bias;
         c.crossed = self.state.crossed;
         let b = &self.balance;
@@ -741,7 +742,7 @@ impl Featherstone {
             self.path,
             &mut self.tau_out,
         );
-        self.qdd_planned.copy_from_slice(ws.qdd.as_slice());
+        copy(&mut self.qdd_planned, ws.qdd.as_slice());
         if let Some(k) = self.tau_out.iter().position(|t| !t.is_finite()) {
             return Err(ControlFailure::NonFiniteOutput {
                 joint: k + 2,
@@ -749,7 +750,7 @@ impl Featherstone {
             });
         }
         // all finite: only now is the caller's buffer written
-        tau.copy_from_slice(&self.tau_out);
+        copy(tau, &self.tau_out);
         Ok((s.q1dd, s.y2dd))
     }
 
