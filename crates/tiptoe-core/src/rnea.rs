@@ -142,9 +142,10 @@ pub(crate) fn bias_and_inertia(
 /// and the same sums in the same order, so every result is bit for bit the generic one (tested). With
 /// the size and the parents (i - 1) known when compiling, the loops unroll and each body's values pass
 /// to the next in registers, not through the workspace; the results are written to the workspace
-/// once each, the poses as soon as they are known. Measured with `cargo bench -p tiptoe-core --bench dynamics -- h_and_c/` (idle,
-/// 2026-12-15 22:35 UTC): the flywheel's H and C from 80 to 65 ns, the triple pendulum's from 99 to
-/// 86 ns; a Fig 5 run, which computes them at every stage and output row, 7 % faster.
+/// once each, the poses as soon as they are known. Measured with `cargo bench -p tiptoe-core --bench
+/// dynamics -- h_and_c/` (idle, 2026-12-15 23:00 UTC, the code before and after, one after the
+/// other): the flywheel's H and C from 80 to 50 ns, the double pendulum's from 79 to 53 ns, the
+/// triple pendulum's from 98 to 73 ns.
 #[inline(never)]
 fn short_chain<const NB: usize>(
     model: &Model,
