@@ -17,26 +17,20 @@ use serde::Serialize;
 ///
 /// Panics if `q` does not have n entries or `ws` was made for another model ([`crate::sizes`]).
 pub fn position_kinematics(model: &Model, ws: &mut Workspace, q: &[f64]) {
-    crate::sizes::or_panic(crate::sizes::workspace("position_kinematics", model, ws));
-    crate::sizes::or_panic(crate::sizes::joint_slice(
-        "position_kinematics",
-        "q",
-        model,
-        q.len(),
-    ));
+    check_sizes(model, ws, q);
+    poses(model, ws, q);
+}
+
+/// [`position_kinematics`] after [`check_sizes`].
+#[inline]
+pub(crate) fn poses(model: &Model, ws: &mut Workspace, q: &[f64]) {
     let nb = model.dof() + 1;
     // every per-body slice cut to nb, and q to n, so that indexing by i < nb needs no bounds checks
-    let (parent, joint, at, angle, angle_cs) = (
+    let (parent, joint, angle, angle_cs, q) = (
         &model.parent[..nb],
         &model.joint[..nb],
-        &model.at[..nb],
         &model.angle[..nb],
         &model.angle_cs[..nb],
-    );
-    let (mass, com, inertia, q) = (
-        &model.mass[..nb],
-        &model.com[..nb],
-        &model.inertia[..nb],
         &q[..nb - 1],
     );
     let (theta, cs, origin) = (&mut ws.theta[..nb], &mut ws.cs[..nb], &mut ws.origin[..nb]);
@@ -57,15 +51,21 @@ pub fn position_kinematics(model: &Model, ws: &mut Workspace, q: &[f64]) {
     for i in 1..nb {
         let p = parent[i];
         assert!(p < i);
-        let b = Body {
-            joint: joint[i],
-            at: at[i],
-            mass: mass[i],
-            com: com[i],
-            inertia: inertia[i],
-        };
-        (origin[i], S[i], I[i]) = body_pose(&b, cs[p], origin[p], cs[i], q[i - 1]);
+        (origin[i], S[i], I[i]) = body_pose(&Body::of(model, i), cs[p], origin[p], cs[i], q[i - 1]);
     }
+}
+
+/// The sizes [`position_kinematics`] needs: `ws` made for `model`, and n entries in `q`. Panics
+/// otherwise ([`crate::sizes`]).
+#[inline]
+pub(crate) fn check_sizes(model: &Model, ws: &Workspace, q: &[f64]) {
+    crate::sizes::or_panic(crate::sizes::workspace("position_kinematics", model, ws));
+    crate::sizes::or_panic(crate::sizes::joint_slice(
+        "position_kinematics",
+        "q",
+        model,
+        q.len(),
+    ));
 }
 
 /// Body i's absolute angle θ_i and its (cos, sin), from its parent's θ and (cos, sin), its fixed joint
@@ -104,6 +104,20 @@ pub(crate) struct Body {
     pub mass: f64,
     pub com: [f64; 2],
     pub inertia: f64,
+}
+
+impl Body {
+    /// Body i of `model`.
+    #[inline(always)]
+    pub(crate) fn of(model: &Model, i: usize) -> Body {
+        Body {
+            joint: model.joint[i],
+            at: model.at[i],
+            mass: model.mass[i],
+            com: model.com[i],
+            inertia: model.inertia[i],
+        }
+    }
 }
 
 /// Body i's origin, joint axis `s_i` and inertia in world coordinates, from its parent's pose (cos, sin

@@ -12,7 +12,7 @@
 #![allow(non_snake_case)]
 
 use crate::crba::{composite_forces, composite_inertia};
-use crate::kinematics::{body_angle, body_pose, position_kinematics, Body};
+use crate::kinematics::{body_angle, body_pose, check_sizes, poses, position_kinematics, Body};
 use crate::model::{subtree_sums, Model};
 use crate::spatial::{Force, Inertia, Motion};
 use crate::workspace::Workspace;
@@ -109,13 +109,7 @@ pub(crate) fn bias_and_inertia(
     whole_h: bool,
 ) {
     crate::sizes::or_panic(crate::sizes::joint_slice(function, "qd", model, qd.len()));
-    crate::sizes::or_panic(crate::sizes::workspace("position_kinematics", model, ws));
-    crate::sizes::or_panic(crate::sizes::joint_slice(
-        "position_kinematics",
-        "q",
-        model,
-        q.len(),
-    ));
+    check_sizes(model, ws, q);
     if model.is_chain() {
         match model.dof() + 1 {
             2 => return short_chain::<2>(model, ws, q, qd, whole_h),
@@ -125,7 +119,7 @@ pub(crate) fn bias_and_inertia(
             _ => {}
         }
     }
-    position_kinematics(model, ws, q);
+    poses(model, ws, q);
     newton_euler(model, ws, qd, None, model.gravity);
     for ((C, s), f) in ws.C.iter_mut().zip(&ws.S).zip(&ws.f) {
         *C = s.dot(*f);
@@ -154,31 +148,16 @@ fn short_chain<const NB: usize>(
     qd: &[f64],
     whole_h: bool,
 ) {
-    // the model's per-body data as arrays of NB: indexing them needs no bounds checks
-    fn fixed<T, const NB: usize>(x: &[T]) -> &[T; NB] {
-        x[..NB].try_into().expect("a slice of NB")
-    }
-    let (joint, angle, angle_cs) = (
-        fixed::<_, NB>(&model.joint),
-        fixed::<_, NB>(&model.angle),
-        fixed::<_, NB>(&model.angle_cs),
-    );
-    let (at, mass, com, inertia) = (
-        fixed::<_, NB>(&model.at),
-        fixed::<_, NB>(&model.mass),
-        fixed::<_, NB>(&model.com),
-        fixed::<_, NB>(&model.inertia),
-    );
     let (q, qd) = (&q[..NB - 1], &qd[..NB - 1]);
     let mut theta = [0.0; NB];
     let mut cs = [(1.0, 0.0); NB];
     for i in 1..NB {
         (theta[i], cs[i]) = body_angle(
-            joint[i],
+            model.joint[i],
             theta[i - 1],
             cs[i - 1],
-            angle[i],
-            angle_cs[i],
+            model.angle[i],
+            model.angle_cs[i],
             q[i - 1],
         );
     }
@@ -187,13 +166,7 @@ fn short_chain<const NB: usize>(
     let mut I = [Inertia::default(); NB];
     S[0] = Motion([0.0, 1.0, 0.0]);
     for i in 1..NB {
-        let b = Body {
-            joint: joint[i],
-            at: at[i],
-            mass: mass[i],
-            com: com[i],
-            inertia: inertia[i],
-        };
+        let b = Body::of(model, i);
         (origin[i], S[i], I[i]) = body_pose(&b, cs[i - 1], origin[i - 1], cs[i], q[i - 1]);
     }
     // the poses out now, well before a caller reads them (a load that straddles two stores still on
