@@ -119,6 +119,12 @@ pub(crate) fn bias_and_inertia(
             _ => {}
         }
     }
+    generic_passes(model, ws, q, qd, whole_h);
+}
+
+/// [`bias_and_inertia`] for any tree, after its size checks: the kinematics, the RNEA's passes and
+/// the CRBA's, each over the model's parents.
+fn generic_passes(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64], whole_h: bool) {
     poses(model, ws, q);
     newton_euler(model, ws, qd, None, model.gravity);
     for ((C, s), f) in ws.C.iter_mut().zip(&ws.S).zip(&ws.f) {
@@ -212,7 +218,7 @@ fn short_chain<const NB: usize>(
     for i in 0..NB {
         C[i] = S[i].dot(f[i]);
     }
-    ws.C.as_mut_slice()[..NB].copy_from_slice(&C);
+    out(ws.C.as_mut_slice(), &C);
     out(&mut ws.v, &v);
     out(&mut ws.a, &a);
     out(&mut ws.f, &f);
@@ -255,16 +261,7 @@ mod tests {
                 let mut fixed = Workspace::new(&model);
                 bias_and_inertia("test", &model, &mut fixed, &q, &qd, whole_h);
                 let mut generic = Workspace::new(&model);
-                position_kinematics(&model, &mut generic, &q);
-                newton_euler(&model, &mut generic, &qd, None, model.gravity);
-                for ((C, s), f) in generic.C.iter_mut().zip(&generic.S).zip(&generic.f) {
-                    *C = s.dot(*f);
-                }
-                if whole_h {
-                    composite_inertia(&model, &mut generic);
-                } else {
-                    composite_forces(&model, &mut generic);
-                }
+                generic_passes(&model, &mut generic, &q, &qd, whole_h);
                 let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                 let what = format!("{} joints, seed {seed}, whole H {whole_h}", n);
                 assert_eq!(
