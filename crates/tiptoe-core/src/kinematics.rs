@@ -5,6 +5,7 @@
 
 use crate::model::{Joint, Model};
 use crate::spatial::{rotate, Force, Inertia, Motion};
+use crate::trig::sin_cos_into;
 use crate::workspace::Workspace;
 use serde::Serialize;
 
@@ -13,7 +14,8 @@ use serde::Serialize;
 /// Body i's joint frame is the parent's frame moved by `at_i` and turned by `angle_i`. A revolute joint at
 /// world point p has axis `s = [1, p_y, -p_x]`; a prismatic joint along the unit world direction d has
 /// `s = [0, d_x, d_y]` (book §2.16). Absolute angles are sums, `θ_i = θ_λ(i) + angle_i (+ q_i)`, so each
-/// revolute body costs one sine and cosine and no product of rotations.
+/// revolute body costs one sine and cosine (all of them in one batch, [`crate::trig`]) and no product
+/// of rotations.
 ///
 /// Panics if `q` does not have n entries or `ws` was made for another model ([`crate::sizes`]).
 pub fn position_kinematics(model: &Model, ws: &mut Workspace, q: &[f64]) {
@@ -40,13 +42,18 @@ pub(crate) fn poses(model: &Model, ws: &mut Workspace, q: &[f64]) {
     origin[0] = [0.0, 0.0];
     S[0] = Motion([0.0, 1.0, 0.0]);
     I[0] = Inertia::default();
-    // Two passes: the angles first, then everything else. The sine and cosine are a library call, which
-    // clobbers every floating-point register; kept apart, the second pass runs without calls and keeps
-    // its values in registers (measured: the pair is faster than one loop by a fifth on a 64-link chain).
+    // The angles first, then their sines and cosines in one batch (`trig.rs`: no library call per
+    // body), then everything else, whose loop runs without calls and keeps its values in registers.
     for i in 1..nb {
         let p = parent[i];
         assert!(p < i); // a valid Model's order (and it spares the bounds checks below)
-        (theta[i], cs[i]) = body_angle(joint[i], theta[p], cs[p], angle[i], angle_cs[i], q[i - 1]);
+        theta[i] = body_theta(joint[i], theta[p], angle[i], q[i - 1]);
+    }
+    sin_cos_into(&theta[1..], &mut cs[1..]);
+    for i in 1..nb {
+        if joint[i] != Joint::Revolute {
+            cs[i] = prismatic_cs(cs[parent[i]], angle_cs[i]);
+        }
     }
     for i in 1..nb {
         let p = parent[i];
@@ -68,32 +75,26 @@ pub(crate) fn check_sizes(model: &Model, ws: &Workspace, q: &[f64]) {
     ));
 }
 
-/// Body i's absolute angle θ_i and its (cos, sin), from its parent's θ and (cos, sin), its fixed joint
-/// angle (and that angle's (cos, sin)) and its joint variable q_i: the first pass of
-/// [`position_kinematics`], one body.
+/// Body i's absolute angle θ_i, from its parent's θ, its fixed joint angle and its joint variable
+/// q_i: `θ_λ(i) + angle_i + q_i` for a revolute joint, `θ_λ(i) + angle_i` for a prismatic one. The
+/// first pass of [`position_kinematics`], one body; the (cos, sin) of the revolute bodies' angles
+/// follow in one batch ([`sin_cos_into`]), a prismatic body's from [`prismatic_cs`].
 #[inline(always)]
-pub(crate) fn body_angle(
-    joint: Joint,
-    theta_p: f64,
-    cs_p: (f64, f64),
-    angle: f64,
-    angle_cs: (f64, f64),
-    q: f64,
-) -> (f64, (f64, f64)) {
+pub(crate) fn body_theta(joint: Joint, theta_p: f64, angle: f64, q: f64) -> f64 {
     let theta_j = theta_p + angle;
     match joint {
-        Joint::Revolute => {
-            let theta_i = theta_j + q;
-            let (s, c) = theta_i.sin_cos();
-            (theta_i, (c, s))
-        }
-        Joint::PrismaticX | Joint::PrismaticY => {
-            // joint frame orientation: parent's rotated by the fixed joint angle
-            let (cp, sp) = cs_p;
-            let (ca, sa) = angle_cs;
-            (theta_j, (cp * ca - sp * sa, sp * ca + cp * sa))
-        }
+        Joint::Revolute => theta_j + q,
+        Joint::PrismaticX | Joint::PrismaticY => theta_j,
     }
+}
+
+/// A prismatic body's (cos, sin): its parent's orientation turned by the fixed joint angle, whose
+/// (cos, sin) the model holds (no sine or cosine computed).
+#[inline(always)]
+pub(crate) fn prismatic_cs(cs_p: (f64, f64), angle_cs: (f64, f64)) -> (f64, f64) {
+    let (cp, sp) = cs_p;
+    let (ca, sa) = angle_cs;
+    (cp * ca - sp * sa, sp * ca + cp * sa)
 }
 
 /// What of a body the second pass of [`position_kinematics`] reads from the model.

@@ -70,6 +70,7 @@ pub mod sizes;
 pub mod spatial;
 pub mod state_space;
 pub mod step_info;
+pub mod trig;
 pub mod units;
 pub mod workspace;
 

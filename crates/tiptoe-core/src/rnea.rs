@@ -12,8 +12,10 @@
 #![allow(non_snake_case)]
 
 use crate::crba::{composite_forces, composite_inertia};
-use crate::kinematics::{body_angle, body_pose, check_sizes, poses, position_kinematics, Body};
-use crate::model::{subtree_sums, Model};
+use crate::kinematics::{
+    body_pose, body_theta, check_sizes, poses, position_kinematics, prismatic_cs, Body,
+};
+use crate::model::{subtree_sums, Joint, Model};
 use crate::spatial::{Force, Inertia, Motion};
 use crate::workspace::Workspace;
 use nalgebra::DVector;
@@ -157,15 +159,17 @@ fn short_chain<const NB: usize>(
     let (q, qd) = (&q[..NB - 1], &qd[..NB - 1]);
     let mut theta = [0.0; NB];
     let mut cs = [(1.0, 0.0); NB];
+    // each angle's sine and cosine from the C library as soon as the angle is known: what
+    // `sin_cos_into` computes for so few (measured: batched after the angles, in a loop of their
+    // own, the flywheel's control period was 10 % longer and the triple pendulum's 7 %)
     for i in 1..NB {
-        (theta[i], cs[i]) = body_angle(
-            model.joint[i],
-            theta[i - 1],
-            cs[i - 1],
-            model.angle[i],
-            model.angle_cs[i],
-            q[i - 1],
-        );
+        theta[i] = body_theta(model.joint[i], theta[i - 1], model.angle[i], q[i - 1]);
+        cs[i] = if model.joint[i] == Joint::Revolute {
+            let (s, c) = theta[i].sin_cos();
+            (c, s)
+        } else {
+            prismatic_cs(cs[i - 1], model.angle_cs[i])
+        };
     }
     let mut origin = [[0.0; 2]; NB];
     let mut S = [Motion::ZERO; NB];
