@@ -276,10 +276,16 @@ impl Balance {
         self.H12 = H12;
         let (D, Gv) = d_and_velocity_gain(self.H01, self.H11, H02, H12, m);
         self.D = D;
-        for (k, &j) in motion.y3_joints.iter().enumerate() {
-            self.H03[k] = H(0, j);
-            self.H13[k] = H(1, j);
-            self.E[k] = self.H13[k] * self.H01 - self.H11 * self.H03[k];
+        let (H01, H11) = (self.H01, self.H11);
+        for (((&j, h03), h13), e) in motion
+            .y3_joints
+            .iter()
+            .zip(self.H03.iter_mut())
+            .zip(self.H13.iter_mut())
+            .zip(self.E.iter_mut())
+        {
+            (*h03, *h13) = (H(0, j), H(1, j));
+            *e = *h13 * H01 - H11 * *h03;
         }
         self.Gv = Gv;
         self.angular_velocity_gain = self.angular_gain(ws, motion);
@@ -298,8 +304,9 @@ impl Balance {
         }
         self.Y1 = self.H01 / D;
         self.Y2 = self.H11 / (g * D);
-        for k in 0..self.E.len() {
-            self.Y3[k] = self.E[k] / D;
+        // one loop without bounds checks, which divides two at a time
+        for (y3, e) in self.Y3.iter_mut().zip(&self.E) {
+            *y3 = e / D;
         }
         let tc2 = -self.H11 / (g * self.H01);
         if !(self.cy > 0.0 && tc2 > 0.0) {

@@ -13,7 +13,7 @@ use serde::Serialize;
 ///
 /// Body i's joint frame is the parent's frame moved by `at_i` and turned by `angle_i`. A revolute joint at
 /// world point p has axis `s = [1, p_y, -p_x]`; a prismatic joint along the unit world direction d has
-/// `s = [0, d_x, d_y]` (book §2.16). Absolute angles are sums, `θ_i = θ_λ(i) + angle_i (+ q_i)`, so each
+/// `s = [0, d_x, d_y]` (book §2.16). Absolute angles are sums, `θ_i = θ_λ(i) + (angle_i (+ q_i))`, so each
 /// revolute body costs one sine and cosine (all of them in one batch, [`crate::trig`]) and no product
 /// of rotations.
 ///
@@ -35,6 +35,7 @@ pub(crate) fn poses(model: &Model, ws: &mut Workspace, q: &[f64]) {
         &model.angle_cs[..nb],
         &q[..nb - 1],
     );
+    let chain = ws.chain;
     let (theta, cs, origin) = (&mut ws.theta[..nb], &mut ws.cs[..nb], &mut ws.origin[..nb]);
     let (S, I) = (&mut ws.S[..nb], &mut ws.I[..nb]);
     theta[0] = 0.0;
@@ -44,10 +45,20 @@ pub(crate) fn poses(model: &Model, ws: &mut Workspace, q: &[f64]) {
     I[0] = Inertia::default();
     // The angles first, then their sines and cosines in one batch (`trig.rs`: no library call per
     // body), then everything else, whose loop runs without calls and keeps its values in registers.
-    for i in 1..nb {
-        let p = parent[i];
-        assert!(p < i); // a valid Model's order (and it spares the bounds checks below)
-        theta[i] = body_theta(joint[i], theta[p], angle[i], q[i - 1]);
+    if chain {
+        // each angle from the one before, in a register (a chain's angles are a running sum, one
+        // addition long per body)
+        let mut before = 0.0;
+        for i in 1..nb {
+            before = body_theta(joint[i], before, angle[i], q[i - 1]);
+            theta[i] = before;
+        }
+    } else {
+        for i in 1..nb {
+            let p = parent[i];
+            assert!(p < i); // a valid Model's order (and it spares the bounds checks below)
+            theta[i] = body_theta(joint[i], theta[p], angle[i], q[i - 1]);
+        }
     }
     sin_cos_into(&theta[1..], &mut cs[1..]);
     for i in 1..nb {
@@ -76,15 +87,17 @@ pub(crate) fn check_sizes(model: &Model, ws: &Workspace, q: &[f64]) {
 }
 
 /// Body i's absolute angle θ_i, from its parent's θ, its fixed joint angle and its joint variable
-/// q_i: `θ_λ(i) + angle_i + q_i` for a revolute joint, `θ_λ(i) + angle_i` for a prismatic one. The
+/// q_i: `θ_λ(i) + (angle_i + q_i)` for a revolute joint, `θ_λ(i) + angle_i` for a prismatic one. The
 /// first pass of [`position_kinematics`], one body; the (cos, sin) of the revolute bodies' angles
 /// follow in one batch ([`sin_cos_into`]), a prismatic body's from [`prismatic_cs`].
 #[inline(always)]
 pub(crate) fn body_theta(joint: Joint, theta_p: f64, angle: f64, q: f64) -> f64 {
-    let theta_j = theta_p + angle;
+    // θ_λ(i) + (angle_i + q_i): the parent's angle enters by one addition, the whole of the chain of
+    // dependent operations from body to body (the robots of `models/` have no fixed joint angles,
+    // and with angle_i = 0 the two orders of the sum are the same number)
     match joint {
-        Joint::Revolute => theta_j + q,
-        Joint::PrismaticX | Joint::PrismaticY => theta_j,
+        Joint::Revolute => theta_p + (angle + q),
+        Joint::PrismaticX | Joint::PrismaticY => theta_p + angle,
     }
 }
 
