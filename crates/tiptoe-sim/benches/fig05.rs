@@ -45,6 +45,18 @@ fn bench(c: &mut Criterion) {
     c.bench_function("sim/fig05_tracking_equal_accuracy", |b| {
         b.iter(|| black_box(run(black_box(&equal), |_| {}).map(|r| r.stats.evaluations)))
     });
+    // that run as a sweep runs it, each run giving its columns back for the next
+    // (`Trajectory::recycle`): freed, 1.3 MB of columns go back to the system, and the next run's
+    // first writes page-fault them in again, as a single run's do
+    c.bench_function("sim/fig05_tracking_equal_accuracy_recycled", |b| {
+        b.iter(|| {
+            black_box(run(black_box(&equal), |_| {}).map(|r| {
+                let evaluations = r.stats.evaluations;
+                r.trajectory.recycle();
+                evaluations
+            }))
+        })
+    });
     // and that run logging two rows: what the 7,001 rows cost at this accuracy is the difference
     let mut equal_sparse = equal.clone();
     equal_sparse.spec.time.output_dt = sparse.spec.time.output_dt;

@@ -5,6 +5,12 @@
 //!
 //! Run: `cargo run --release -p tiptoe-sim --example bench_report -- tick` (or `work-precision`, or
 //! both, and optionally `--out DIR`, default `docs/bench`).
+//!
+//! On a machine with bursts of outside load, criterion's mean of one run can be inflated by a burst.
+//! Run the benchmarks several times, each into a folder of its own (`CRITERION_HOME=DIR cargo bench
+//! ...`), and give each folder with `--criterion DIR` (repeatable; default `target/criterion`): every
+//! figure is then the lowest of the runs' means, the run least disturbed. `lowest` prints that figure
+//! for every benchmark the folders hold, with the runs' spread.
 
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -32,6 +38,19 @@ fn main() -> Res<()> {
         Some(k) => PathBuf::from(args.get(k + 1).ok_or("--out needs a folder")?),
         None => Path::new(ROOT).join("docs/bench"),
     };
+    let mut dirs: Vec<PathBuf> = args
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| *a == "--criterion")
+        .map(|(k, _)| args.get(k + 1).map(PathBuf::from).ok_or("--criterion needs a folder"))
+        .collect::<Result<_, _>>()?;
+    if dirs.is_empty() {
+        dirs.push(Path::new(ROOT).join("target/criterion"));
+    }
+    CRITERION_DIRS.set(dirs).map_err(|_| "criterion folders set twice")?;
+    if args.iter().any(|a| a == "lowest") {
+        return lowest();
+    }
     std::fs::create_dir_all(&out)?;
     let all = !args.iter().any(|a| a == "tick" || a == "work-precision");
     if all || args.iter().any(|a| a == "tick") {
@@ -70,22 +89,84 @@ fn round_label(y: f64) -> String {
     }
 }
 
-/// Criterion's mean estimate (ns) of one benchmark, from `target/criterion/<id>/new/estimates.json`.
-fn criterion_mean_ns(id: &str) -> Res<f64> {
-    let path = Path::new(ROOT)
-        .join("target/criterion")
-        .join(id)
-        .join("new/estimates.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        format!(
-            "{}: {e} (run `cargo bench -p tiptoe-core --bench tick` first)",
-            path.display()
-        )
-    })?;
+/// The folders of criterion results to read (`--criterion`, or `target/criterion`).
+static CRITERION_DIRS: std::sync::OnceLock<Vec<PathBuf>> = std::sync::OnceLock::new();
+
+/// Criterion's mean estimate (ns) of one benchmark in one folder of results, from
+/// `DIR/<id>/new/estimates.json`; `None` if the folder has no result for it.
+fn mean_in(dir: &Path, id: &str) -> Res<Option<f64>> {
+    let path = dir.join(id).join("new/estimates.json");
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(format!("{}: {e}", path.display()).into()),
+    };
     let v: serde_json::Value = serde_json::from_str(&text)?;
     v["mean"]["point_estimate"]
         .as_f64()
+        .map(Some)
         .ok_or_else(|| format!("{}: no mean", path.display()).into())
+}
+
+/// The lowest of criterion's mean estimates (ns) of one benchmark over the folders of results.
+fn criterion_mean_ns(id: &str) -> Res<f64> {
+    let dirs = CRITERION_DIRS.get().ok_or("no criterion folders")?;
+    let mut lowest: Option<f64> = None;
+    for d in dirs {
+        if let Some(m) = mean_in(d, id)? {
+            lowest = Some(lowest.map_or(m, |l| l.min(m)));
+        }
+    }
+    lowest.ok_or_else(|| {
+        format!(
+            "{id}: no result in {} (run `cargo bench -p tiptoe-core --bench tick` first)",
+            dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
+        )
+        .into()
+    })
+}
+
+/// Prints, for every benchmark with a result in the folders, the lowest mean, the highest and the
+/// number of runs.
+fn lowest() -> Res<()> {
+    let dirs = CRITERION_DIRS.get().ok_or("no criterion folders")?;
+    let mut ids = std::collections::BTreeSet::new();
+    for d in dirs {
+        collect_ids(d, d, &mut ids)?;
+    }
+    println!("benchmark,lowest mean (ns),highest mean (ns),runs");
+    for id in ids {
+        let means: Vec<f64> = dirs
+            .iter()
+            .filter_map(|d| mean_in(d, &id).transpose())
+            .collect::<Res<_>>()?;
+        let lo = means.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = means.iter().copied().fold(0.0, f64::max);
+        println!("{id},{lo:.2},{hi:.2},{}", means.len());
+    }
+    Ok(())
+}
+
+/// The benchmark ids under `dir` (the folders that hold `new/estimates.json`), relative to `root`.
+fn collect_ids(root: &Path, dir: &Path, ids: &mut std::collections::BTreeSet<String>) -> Res<()> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(format!("{}: {e}", dir.display()).into()),
+    };
+    for entry in entries {
+        let path = entry?.path();
+        if !path.is_dir() {
+            continue;
+        }
+        if path.join("new/estimates.json").is_file() {
+            let id = path.strip_prefix(root)?.to_string_lossy().replace('\\', "/");
+            ids.insert(id);
+        } else if path.file_name().is_some_and(|n| n != "report" && n != "new" && n != "base") {
+            collect_ids(root, &path, ids)?;
+        }
+    }
+    Ok(())
 }
 
 /// Write a file whole or not at all (a temporary name beside it, then a rename).
