@@ -145,11 +145,17 @@ fn actuated_inverse_dynamics(model: &Model, ws: &mut Workspace, tau: &mut [f64])
     let (a, f) = (&mut ws.a[..nb], &mut ws.f[..nb]);
     a[0] = Motion::ZERO;
     f[0] = Force::default();
+    // the parent's acceleration from a register where the parent is the body before (as in the
+    // RNEA's forward pass)
+    let mut a_before = a[0];
     for i in 1..nb {
         let p = parent[i];
         assert!(p < i); // a valid Model's order (and it spares the bounds checks below)
-        a[i] = a[p] + S[i] * qdd[i - 1];
-        f[i] = I[i].mul_motion(a[i]);
+        let a_p = if p + 1 == i { a_before } else { a[p] };
+        let a_i = a_p + S[i] * qdd[i - 1];
+        a[i] = a_i;
+        f[i] = I[i].mul_motion(a_i);
+        a_before = a_i;
     }
     subtree_sums(parent, f);
     let C = &ws.C.as_slice()[..nb];

@@ -65,11 +65,21 @@ pub(crate) fn newton_euler(
     v[0] = Motion::ZERO;
     a[0] = Motion([0.0, 0.0, g]);
     f[0] = Default::default();
+    // the parent's velocity and acceleration from a register where the parent is the body before
+    // (every body of a chain), as `subtree_sums` carries its sums, not from the workspace just written
+    let (mut v_before, mut a_before) = (v[0], a[0]);
     for i in 1..nb {
         let p = parent[i];
         assert!(p < i); // a valid Model's order (and it spares the bounds checks below)
+        let (v_p, a_p) = if p + 1 == i {
+            (v_before, a_before)
+        } else {
+            (v[p], a[p])
+        };
         let qdd_i = qdd.map(|a| a[i - 1]);
-        (v[i], a[i], f[i]) = body_forward(S[i], &I[i], qd[i - 1], qdd_i, v[p], a[p]);
+        let (v_i, a_i, f_i) = body_forward(S[i], &I[i], qd[i - 1], qdd_i, v_p, a_p);
+        (v[i], a[i], f[i]) = (v_i, a_i, f_i);
+        (v_before, a_before) = (v_i, a_i);
     }
     subtree_sums(parent, f);
 }
@@ -140,7 +150,7 @@ fn generic_passes(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64], whol
 }
 
 /// [`bias_and_inertia`] for a chain of `NB` bodies: the kinematics, the RNEA and the CRBA of the
-/// generic passes, body by body the same functions ([`body_angle`], [`body_pose`], [`body_forward`])
+/// generic passes, body by body the same functions ([`body_theta`], [`body_pose`], [`body_forward`])
 /// and the same sums in the same order, so every result is bit for bit the generic one (tested). With
 /// the size and the parents (i - 1) known when compiling, the loops unroll and each body's values pass
 /// to the next in registers, not through the workspace; the results are written to the workspace

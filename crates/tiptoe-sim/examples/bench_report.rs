@@ -42,12 +42,18 @@ fn main() -> Res<()> {
         .iter()
         .enumerate()
         .filter(|(_, a)| *a == "--criterion")
-        .map(|(k, _)| args.get(k + 1).map(PathBuf::from).ok_or("--criterion needs a folder"))
+        .map(|(k, _)| {
+            args.get(k + 1)
+                .map(PathBuf::from)
+                .ok_or("--criterion needs a folder")
+        })
         .collect::<Result<_, _>>()?;
     if dirs.is_empty() {
         dirs.push(Path::new(ROOT).join("target/criterion"));
     }
-    CRITERION_DIRS.set(dirs).map_err(|_| "criterion folders set twice")?;
+    CRITERION_DIRS
+        .set(dirs)
+        .map_err(|_| "criterion folders set twice")?;
     if args.iter().any(|a| a == "lowest") {
         return lowest();
     }
@@ -120,7 +126,10 @@ fn criterion_mean_ns(id: &str) -> Res<f64> {
     lowest.ok_or_else(|| {
         format!(
             "{id}: no result in {} (run `cargo bench -p tiptoe-core --bench tick` first)",
-            dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
+            dirs.iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
         )
         .into()
     })
@@ -160,9 +169,15 @@ fn collect_ids(root: &Path, dir: &Path, ids: &mut std::collections::BTreeSet<Str
             continue;
         }
         if path.join("new/estimates.json").is_file() {
-            let id = path.strip_prefix(root)?.to_string_lossy().replace('\\', "/");
+            let id = path
+                .strip_prefix(root)?
+                .to_string_lossy()
+                .replace('\\', "/");
             ids.insert(id);
-        } else if path.file_name().is_some_and(|n| n != "report" && n != "new" && n != "base") {
+        } else if path
+            .file_name()
+            .is_some_and(|n| n != "report" && n != "new" && n != "base")
+        {
             collect_ids(root, &path, ids)?;
         }
     }
