@@ -9,19 +9,23 @@
 //!
 //! The method is the classic one of fdlibm (Sun, 1993; FreeBSD's msun), written for a loop:
 //!
-//! 1. reduction: `n` = the integer nearest x·2/π, and `x - n·π/2` as a sum `r + r_tail` of two
-//!    doubles, with π/2 in three pieces of 33 bits and their tails (Cody and Waite), so that each
-//!    product `n·piece` is exact for `|n| < 2²⁰`;
-//! 2. `sin` and `cos` of `r + r_tail` (`|r| ≤ π/4`) by fdlibm's minimax polynomials of degree 13 and
+//! 1. reduction: `n` = the integer nearest x·2/π, and `x - n·π/2` as a sum `r + tail` of two
+//!    doubles, with π/2 in three pieces of at most 32 significant bits and a tail (Cody and Waite),
+//!    so that each product `n·piece` is exact for `|n| < 2²⁰`, and each subtraction's rounding error
+//!    kept (Knuth's two-sum);
+//! 2. `sin` and `cos` of `r + tail` (`|r| ≤ π/4`) by fdlibm's minimax polynomials of degree 13 and
 //!    14, each within one unit in the last place;
 //! 3. the quadrant `n mod 4` swaps the two and sets their signs, by bit operations.
 //!
 //! Batches of fewer than [`BATCH_FROM`] angles, and batches with an angle beyond [`REDUCED_UP_TO`]
 //! radians, an infinity or a NaN, take the C library's `sin_cos`, angle by angle (one comparison per
 //! angle decides). The fixed-size passes of short chains (`rnea.rs`) call the C library in their
-//! own loop, as do these short batches, so their results are the generic passes' bit for bit. Tested against the C library: within one unit in the
-//! last place on a million random angles, the identity `sin² + cos² = 1`, exact zeros and signs at
-//! the multiples of π/2 the double nearest to them allows.
+//! own loop, as these short batches do, so their results are the generic passes' bit for bit.
+//!
+//! Tested against the C library: within one unit in the last place on a million random angles up to
+//! 2¹⁹ rad and at the doubles around the multiples of π/2 (where the reduction cancels the most
+//! digits); signed zeros at ±0; `sin² + cos² = 1` and the symmetries; the library's own results
+//! for short batches, large angles and non-finite ones.
 
 /// Angles up to this magnitude (rad) are reduced in-line; beyond, the C library's `sin_cos` takes
 /// the batch. 2¹⁹: `n` stays under 2²⁰ (the exact products of the reduction) with room.
