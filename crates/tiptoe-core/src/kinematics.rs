@@ -35,7 +35,6 @@ pub(crate) fn poses(model: &Model, ws: &mut Workspace, q: &[f64]) {
         &model.angle_cs[..nb],
         &q[..nb - 1],
     );
-    let chain = ws.chain;
     let (theta, cs, origin) = (&mut ws.theta[..nb], &mut ws.cs[..nb], &mut ws.origin[..nb]);
     let (S, I) = (&mut ws.S[..nb], &mut ws.I[..nb]);
     theta[0] = 0.0;
@@ -45,7 +44,7 @@ pub(crate) fn poses(model: &Model, ws: &mut Workspace, q: &[f64]) {
     I[0] = Inertia::default();
     // The angles first, then their sines and cosines in one batch (`trig.rs`: no library call per
     // body), then everything else, whose loop runs without calls and keeps its values in registers.
-    if chain {
+    if model.is_chain() {
         // each angle from the one before, in a register (a chain's angles are a running sum, one
         // addition long per body)
         let mut before = 0.0;

@@ -17,6 +17,7 @@ use crate::kinematics::{
 };
 use crate::model::{subtree_sums, Joint, Model};
 use crate::spatial::{Force, Inertia, Motion};
+use crate::trig::library_cos_sin;
 use crate::workspace::Workspace;
 use nalgebra::DVector;
 
@@ -175,8 +176,7 @@ fn short_chain<const NB: usize>(
     for i in 1..NB {
         theta[i] = body_theta(model.joint[i], theta[i - 1], model.angle[i], q[i - 1]);
         cs[i] = if model.joint[i] == Joint::Revolute {
-            let (s, c) = theta[i].sin_cos();
-            (c, s)
+            library_cos_sin(theta[i])
         } else {
             prismatic_cs(cs[i - 1], model.angle_cs[i])
         };

@@ -51,10 +51,17 @@ pub fn sin_cos_into(theta: &[f64], cs: &mut [(f64, f64)]) {
         }
     } else {
         for (t, out) in theta.iter().zip(cs.iter_mut()) {
-            let (s, c) = t.sin_cos();
-            *out = (c, s);
+            *out = library_cos_sin(*t);
         }
     }
+}
+
+/// (cos x, sin x) from the C library: what [`sin_cos_into`] gives for a short batch, and what the
+/// fixed-size passes of short chains (`rnea.rs`) call body by body, so that both give the same bits.
+#[inline(always)]
+pub(crate) fn library_cos_sin(x: f64) -> (f64, f64) {
+    let (s, c) = x.sin_cos();
+    (c, s)
 }
 
 /// The fewest angles [`sin_cos_into`] evaluates in its loop; fewer take the C library's `sin_cos`,
