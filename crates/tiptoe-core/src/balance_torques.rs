@@ -108,19 +108,14 @@ pub fn eq49(
     let Demand { Lddd, y3dd } = *demand;
     let n = model.dof();
     let g = model.gravity;
-    // [H01 H02; H11 H12] [q̈1; ÿ2] = [-L⃛/g - C0 - H03 ÿ3; -C1 - H13 ÿ3], by Cramer's rule (det D),
-    // written as the solution without L⃛ plus L⃛ times the solution per unit L⃛: L⃛ is the control
-    // law's last result, and this way one product and one sum lie between it and each acceleration
-    // (where the right-hand side with L⃛ in it had a division by g, a product and a division by D)
-    let (mut r0, mut r1) = (-ws.C[0], -ws.C[1]);
+    // [H01 H02; H11 H12] [q̈1; ÿ2] = [-L⃛/g - C0 - H03 ÿ3; -C1 - H13 ÿ3], by Cramer's rule (det D)
+    let (mut r0, mut r1) = (-Lddd / g - ws.C[0], -ws.C[1]);
     for ((h03, h13), y3dd) in b.H03.iter().zip(&b.H13).zip(y3dd) {
         r0 -= h03 * y3dd;
         r1 -= h13 * y3dd;
     }
-    let inv_D = 1.0 / b.D;
-    let per_Lddd = -inv_D / g;
-    let q1dd = (r0 * b.H12 - b.H02 * r1) * inv_D + (b.H12 * per_Lddd) * Lddd;
-    let y2dd = (b.H01 * r1 - b.H11 * r0) * inv_D - (b.H11 * per_Lddd) * Lddd;
+    let q1dd = (r0 * b.H12 - b.H02 * r1) / b.D;
+    let y2dd = (b.H01 * r1 - b.H11 * r0) / b.D;
     // q̈ = (q̈1, G (ÿ2, ÿ3))
     let qdd = ws.qdd.as_mut_slice();
     qdd[0] = q1dd;
