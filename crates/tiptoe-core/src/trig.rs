@@ -5,7 +5,8 @@
 //! library's `sincos` takes one angle per call: on the 64-link chain's control period its 64 calls
 //! were 15 % of the time (`perf record`), and a call clobbers every floating-point register.
 //! [`sin_cos_into`] evaluates all the angles in one loop without branches, calls or tables, which the
-//! compiler runs two angles to an instruction (SSE2, the baseline of x86-64).
+//! compiler runs two angles to an instruction (SSE2, the baseline of x86-64), or four where the CPU
+//! has AVX2 (chosen at run time; the same operations on each angle, so the same bits).
 //!
 //! The method is the classic one of fdlibm (Sun, 1993; FreeBSD's msun), written for a loop:
 //!
@@ -46,13 +47,41 @@ pub fn sin_cos_into(theta: &[f64], cs: &mut [(f64, f64)]) {
             .iter()
             .fold(true, |ok, t| ok & (t.abs() <= REDUCED_UP_TO))
     {
-        for (t, out) in theta.iter().zip(cs.iter_mut()) {
-            *out = cos_sin(*t);
-        }
+        batch(theta, cs);
     } else {
         for (t, out) in theta.iter().zip(cs.iter_mut()) {
             *out = library_cos_sin(*t);
         }
+    }
+}
+
+/// The loop of [`sin_cos_into`], compiled twice on x86-64: for AVX2 where the CPU has it (four
+/// angles to an instruction, checked at run time), else for the baseline SSE2 (two). Both do the
+/// same IEEE operations in the same order on each angle (no fused multiply-add: Rust never fuses
+/// `a * b + c` by itself, and AVX2 alone has none), so they give the same bits (tested).
+#[inline]
+fn batch(theta: &[f64], cs: &mut [(f64, f64)]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked on the line above
+        unsafe { batch_avx2(theta, cs) };
+        return;
+    }
+    batch_loop(theta, cs);
+}
+
+/// [`batch_loop`] compiled for AVX2. Safety: only for a CPU with AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn batch_avx2(theta: &[f64], cs: &mut [(f64, f64)]) {
+    batch_loop(theta, cs);
+}
+
+/// `cs[i] = cos_sin(theta[i])`, in-line into each of [`batch`]'s two versions.
+#[inline(always)]
+fn batch_loop(theta: &[f64], cs: &mut [(f64, f64)]) {
+    for (t, out) in theta.iter().zip(cs.iter_mut()) {
+        *out = cos_sin(*t);
     }
 }
 
@@ -191,6 +220,35 @@ mod tests {
         sin_cos_into(&batch, &mut cs);
         cs.truncate(theta.len());
         cs
+    }
+
+    /// The AVX2 build of the loop and the baseline one give the same bits (where this CPU has AVX2;
+    /// elsewhere only the baseline runs, and there is nothing to compare).
+    #[test]
+    fn the_avx2_loop_gives_the_baseline_loops_bits() {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            let mut rng = ChaCha8Rng::seed_from_u64(7);
+            // lengths that leave every remainder of the vector loops, angles of every size reduced
+            for len in [8, 9, 10, 11, 64, 67, 1001] {
+                let theta: Vec<f64> = (0..len)
+                    .map(|k| {
+                        let scale = [1.0, 10.0, 1e3, REDUCED_UP_TO][k % 4];
+                        rng.random_range(-scale..=scale)
+                    })
+                    .collect();
+                let (mut a, mut b) = (vec![(0.0, 0.0); len], vec![(0.0, 0.0); len]);
+                batch_loop(&theta, &mut a);
+                // SAFETY: the CPU has AVX2, checked above
+                unsafe { batch_avx2(&theta, &mut b) };
+                for ((t, x), y) in theta.iter().zip(&a).zip(&b) {
+                    assert!(
+                        x.0.to_bits() == y.0.to_bits() && x.1.to_bits() == y.1.to_bits(),
+                        "θ = {t:e}: baseline {x:?}, AVX2 {y:?}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
