@@ -171,7 +171,7 @@ enum Command {
         /// The joints to vary: q2, or q2,q3.
         #[arg(long)]
         over: String,
-        /// LO:HI[:N] per varied joint, comma separated (default -π/2:π/2, 201 points for one joint and
+        /// LO:HI or LO:HI:N per varied joint, comma separated (default -π/2:π/2, 201 points for one joint and
         /// 81 × 81 for two).
         #[arg(long, allow_hyphen_values = true)]
         range: Option<String>,

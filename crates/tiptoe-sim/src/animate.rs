@@ -746,7 +746,7 @@ pub fn write_html(anim: &Animation, path: &Path) -> Result<(), AnimationError> {
     })
 }
 
-/// The formats [`write`] picks from a file's extension.
+/// The formats [`write()`] picks from a file's extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
     /// `.gif`

@@ -3,7 +3,7 @@
 //! and run by one event loop. Drake's separation: the plant and the controller are separate objects
 //! and neither knows the other.
 //!
-//! The event loop integrates from event to event. The events, all in one place ([`next_event`]):
+//! The event loop integrates from event to event. The events, all in one place (`next_event`):
 //! the servo's ticks (t0 + k T), delayed outputs reaching the actuators, the law's own discontinuities
 //! ([`ControlLaw::next_event_after`]: a redefinition of y2, a blend's start and end) and the end of the
 //! run. At an event time the loop hands over due outputs, crosses the law's events, then ticks the

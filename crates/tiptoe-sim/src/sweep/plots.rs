@@ -264,7 +264,7 @@ fn region(meta: &Meta, rows: &[Row]) -> Option<RegionMap> {
 ///
 /// - `region`: over the first two numeric grids, if there are two.
 /// - `vs-KEY`: against each numeric grid (up to two), the stayed-up fraction and each picked metric,
-///   one colour per value of the grouping list ([`group_of`]). With one or two groups each curve has its
+///   one colour per value of the grouping list (`group_of`). With one or two groups each curve has its
 ///   bands (the 95% Wilson interval of the fraction; the 25–75% and 5–95% quantiles of a metric over the
 ///   runs where it was measured); with more, the fraction and the median only, so that the curves stay
 ///   legible.
