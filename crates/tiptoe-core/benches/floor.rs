@@ -17,7 +17,7 @@
 //! `eq49_path/Recursive/chain-n`).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
-use tiptoe_core::{Balance, Workspace};
+use tiptoe_core::{Balance, TorquePath, Workspace};
 
 #[path = "common/lean_chain.rs"]
 mod lean_chain;
@@ -48,7 +48,7 @@ fn bench(c: &mut Criterion) {
         });
         g.bench_function(BenchmarkId::new("library", &name), |bench| {
             bench.iter(|| {
-                black_box(case.library(&mut ws, &mut b, &mut tau));
+                black_box(case.library(TorquePath::Recursive, &mut ws, &mut b, &mut tau));
                 black_box(tau[0])
             })
         });

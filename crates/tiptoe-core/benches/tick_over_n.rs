@@ -4,9 +4,11 @@
 //! Run: `cargo bench -p tiptoe-core --bench tick_over_n`; plot: see `tiptoe-sim`'s `bench-report` example.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
-use tiptoe_core::{
-    eq49, momentum_rows, Balance, BalanceMotion, Demand, Model, TorquePath, Workspace,
-};
+use tiptoe_core::{Balance, Model, TorquePath, Workspace};
+
+#[path = "common/lean_chain.rs"]
+mod lean_chain;
+use lean_chain::Case;
 
 /// The chain lengths of the tick-over-n plot.
 const LINKS: [usize; 6] = [8, 16, 32, 64, 128, 256];
@@ -34,27 +36,15 @@ fn robots() -> Vec<(String, Model)> {
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("eq49_path");
     for (name, m) in robots() {
-        let n = m.dof();
-        // a leaning, moving state at which the balance model exists (c_y > 0, D ≠ 0)
-        let q: Vec<f64> = (0..n)
-            .map(|i| 0.02 + 0.2 * (i as f64 * 0.7).sin() / n as f64)
-            .collect();
-        let qd: Vec<f64> = (0..n).map(|i| 0.3 - 0.02 * i as f64).collect();
-        let motion = BalanceMotion::default_for(&m).unwrap();
-        let y3dd: Vec<f64> = (0..motion.n3()).map(|k| (k as f64).cos()).collect();
-        let demand = Demand {
-            Lddd: 3.0,
-            y3dd: &y3dd,
-        };
-        let mut ws = Workspace::new(&m);
-        let mut b = Balance::new(motion.n3());
+        let case = Case::of(m);
+        let n = case.m.dof();
+        let mut ws = Workspace::new(&case.m);
+        let mut b = Balance::new(case.motion.n3());
         let mut tau = vec![0.0; n - 1];
         for path in [TorquePath::FullH, TorquePath::Recursive] {
             g.bench_function(BenchmarkId::new(format!("{path:?}"), &name), |bench| {
                 bench.iter(|| {
-                    momentum_rows(&m, &mut ws, black_box(&q), black_box(&qd), path);
-                    b.update(&m, &ws, &motion, &qd).unwrap();
-                    eq49(&m, &mut ws, &motion, &b, &demand, path, &mut tau);
+                    case.library(path, &mut ws, &mut b, &mut tau);
                     black_box(tau[0])
                 })
             });

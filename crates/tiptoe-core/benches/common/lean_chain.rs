@@ -1,7 +1,8 @@
 //! The lean passes of `benches/floor.rs`: a chain's tick dynamics written as lean as we know how in
 //! scalar code, and the check that they compute what the library computes. Shared by the benchmark
 //! and by `tests/dynamics_floor.rs` (each includes this file as a module), so that the measuring
-//! stick is checked in every test run, not only when it is timed.
+//! stick is checked in every test run, not only when it is timed; `benches/tick_over_n.rs` takes its
+//! robots' states and the library's path from here too ([`Case`]).
 #![allow(non_snake_case, dead_code)]
 // the passes index several per-body arrays by body number, as the library's do
 #![allow(clippy::needless_range_loop)]
@@ -287,8 +288,9 @@ impl Lean {
     }
 }
 
-/// The chain of `n` links of `--bench tick_over_n` at its state and demand: the model, q, q̇, the
-/// balance motion (y2 = q2) and ÿ3 (L⃛ = 3 N m/s²).
+/// A robot at the state and demand of `--bench tick_over_n` (which builds its cases here, so that
+/// the floor's `library` figures and `eq49_path/Recursive` time the same thing): the model, q, q̇,
+/// the balance motion (y2 = q2) and ÿ3, L⃛ = 3 N m/s².
 pub struct Case {
     pub m: Model,
     pub q: Vec<f64>,
@@ -299,8 +301,9 @@ pub struct Case {
 }
 
 impl Case {
-    pub fn chain(n: usize) -> Case {
-        let m = Model::chain(n, 1.0 / n as f64, 1.0 / n as f64).unwrap();
+    /// `m` at a leaning, moving state at which the balance model exists (c_y > 0, D ≠ 0).
+    pub fn of(m: Model) -> Case {
+        let n = m.dof();
         let q: Vec<f64> = (0..n)
             .map(|i| 0.02 + 0.2 * (i as f64 * 0.7).sin() / n as f64)
             .collect();
@@ -317,19 +320,26 @@ impl Case {
         }
     }
 
-    /// The library's path for this case's tick dynamics: `momentum_rows`, `Balance::update`, `eq49`.
+    /// The planar chain of `n` links of length and mass 1/n.
+    pub fn chain(n: usize) -> Case {
+        Case::of(Model::chain(n, 1.0 / n as f64, 1.0 / n as f64).unwrap())
+    }
+
+    /// The library's tick dynamics for this case on `path`: `momentum_rows`, `Balance::update`,
+    /// `eq49`, the state behind `black_box`.
     pub fn library(
         &self,
+        path: TorquePath,
         ws: &mut Workspace,
         b: &mut Balance,
         tau: &mut [f64],
     ) -> tiptoe_core::Eq49 {
+        use std::hint::black_box;
         let demand = Demand {
             Lddd: self.Lddd,
             y3dd: &self.y3dd,
         };
-        let path = TorquePath::Recursive;
-        momentum_rows(&self.m, ws, &self.q, &self.qd, path);
+        momentum_rows(&self.m, ws, black_box(&self.q), black_box(&self.qd), path);
         b.update(&self.m, ws, &self.motion, &self.qd).unwrap();
         eq49(&self.m, ws, &self.motion, b, &demand, path, tau)
     }
@@ -341,7 +351,7 @@ impl Case {
         let mut ws = Workspace::new(&self.m);
         let mut b = Balance::new(self.motion.n3());
         let mut tau = vec![0.0; n - 1];
-        let s = self.library(&mut ws, &mut b, &mut tau);
+        let s = self.library(TorquePath::Recursive, &mut ws, &mut b, &mut tau);
         let o = lean.tick(&self.q, &self.qd, self.Lddd, &self.y3dd);
         let scale_C = ws.C.iter().fold(0.0f64, |s, c| s.max(c.abs()));
         close("C0", o.C0, ws.C[0], scale_C);
