@@ -81,11 +81,17 @@ impl Piece {
     /// The piece's value and derivatives at local time τ = t - t_k (s).
     pub fn eval_local(&self, tau: f64) -> Derivs {
         let phase = if self.A != 0.0 {
-            (self.omega * tau + self.phi).sin_cos()
+            self.phase(tau).sin_cos()
         } else {
             (0.0, 1.0)
         };
         self.eval_local_with(tau, phase)
+    }
+
+    /// The sinusoid's phase ωτ + φ (rad) at local time τ (s).
+    #[inline(always)]
+    fn phase(&self, tau: f64) -> f64 {
+        self.omega * tau + self.phi
     }
 
     /// [`Piece::eval_local`] given the sine and cosine of the sinusoid's phase ωτ + φ (ignored without
@@ -496,6 +502,13 @@ impl Command {
     /// The value alone of piece `k` (or of the initial hold for `None`) at `t`: the `q` of
     /// [`Command::eval_piece`], by the same operations.
     fn value_of_piece(&self, k: Option<usize>, t: f64) -> f64 {
+        self.value_of_piece_with(k, t, f64::sin)
+    }
+
+    /// [`Command::value_of_piece`] with the sine of the sinusoid's phase ωτ + φ from `sine` (called
+    /// only with a sinusoid), for [`CommandBatch`], which computes the sines of many commands at once.
+    #[inline(always)]
+    fn value_of_piece_with(&self, k: Option<usize>, t: f64, sine: impl FnOnce(f64) -> f64) -> f64 {
         match k {
             None => self.initial,
             Some(k) => {
@@ -507,7 +520,7 @@ impl Command {
                     q = q * tau + ci;
                 }
                 if p.A != 0.0 {
-                    q += p.A * (p.omega * tau + p.phi).sin();
+                    q += p.A * sine(p.phase(tau));
                 }
                 q
             }
@@ -531,6 +544,132 @@ impl Command {
         }
         let k = self.pieces.partition_point(|p| p.t < t).checked_sub(1);
         self.eval_piece(k, t)
+    }
+}
+
+/// Many commands evaluated at one time, with the sines and cosines of all their sinusoids in one
+/// batch ([`crate::trig::sin_cos_into`]) instead of one call of the C library per command: a plan's
+/// far samples and its references for every coordinate, each control period (on a 64-link chain
+/// with a sine on every joint, those were 126 calls, about 30 % of the period).
+///
+/// Each command keeps its own hint of the piece in force (its times come close together, as
+/// [`Command::value_onward`]'s do). From [`crate::trig::BATCH_FROM`] commands on, every value is
+/// computed by the same operations as one command's alone except its sine and cosine, which are
+/// within one unit in the last place of the C library's; below, the results are one command's alone,
+/// bit for bit (so the paper's robots, with one or two commands, compute what they did). No allocation
+/// after [`CommandBatch::new`].
+#[derive(Debug, Clone)]
+pub(crate) struct CommandBatch {
+    /// Each command's piece at the last time asked (0 before any).
+    hint: Vec<usize>,
+    /// Each command's piece in force at the time of this batch.
+    piece: Vec<Option<usize>>,
+    /// Each command's sinusoid's phase ωτ + φ (rad), 0 without a sinusoid.
+    phase: Vec<f64>,
+    /// (cos, sin) of each phase.
+    cs: Vec<(f64, f64)>,
+}
+
+impl CommandBatch {
+    /// Scratch for `m` commands.
+    pub(crate) fn new(m: usize) -> Self {
+        CommandBatch {
+            hint: vec![0; m],
+            piece: vec![None; m],
+            phase: vec![0.0; m],
+            cs: vec![(1.0, 0.0); m],
+        }
+    }
+
+    /// Whether the commands go through one batch of sines and cosines (else one by one).
+    fn batched(commands: &[Command], t: f64) -> bool {
+        commands.len() >= crate::trig::BATCH_FROM && !t.is_nan()
+    }
+
+    /// Checks that the batch was made for `all` commands and that `out` holds those from `from` on.
+    fn check(&self, all: usize, from: usize, out: usize) {
+        assert!(all == self.hint.len() && from <= all && out == all - from);
+    }
+
+    /// Each command's piece in force at `t` (by its hint) and its sinusoid's phase, then the sines
+    /// and cosines of all the phases, for the commands from `from` on.
+    fn locate(&mut self, commands: &[Command], from: usize, t: f64) {
+        for (((c, hint), piece), phase) in commands[from..]
+            .iter()
+            .zip(&mut self.hint[from..])
+            .zip(&mut self.piece[from..])
+            .zip(&mut self.phase[from..])
+        {
+            let k = piece_near(&c.pieces, |p| p.t, *hint, t);
+            if let Some(k) = k {
+                *hint = k;
+            }
+            *piece = k;
+            *phase = match k.map(|k| &c.pieces[k]) {
+                Some(p) if p.A != 0.0 => p.phase(t - p.t),
+                _ => 0.0,
+            };
+        }
+        crate::trig::sin_cos_into(&self.phase[from..], &mut self.cs[from..]);
+    }
+
+    /// `out[i]` = `commands[i]`'s value at `t` ([`Command::value`]; see the type's documentation for
+    /// the bits). Panics if the lengths differ from `new`'s.
+    #[inline]
+    pub(crate) fn values(&mut self, commands: &[Command], t: f64, out: &mut [f64]) {
+        self.check(commands.len(), 0, out.len());
+        if !Self::batched(commands, t) {
+            for ((o, c), hint) in out.iter_mut().zip(commands).zip(&mut self.hint) {
+                *o = c.value_onward(hint, t);
+            }
+            return;
+        }
+        self.locate(commands, 0, t);
+        for (((o, c), &k), &(_, s)) in out.iter_mut().zip(commands).zip(&self.piece).zip(&self.cs) {
+            *o = c.value_of_piece_with(k, t, |_| s);
+        }
+    }
+
+    /// `out[i]` = `commands[from + i]`'s value and derivatives at `t` ([`Command::eval`]; see the
+    /// type's documentation for the bits). Panics if the batch is not of `commands.len()` commands or
+    /// `out` not of those from `from` on.
+    #[inline]
+    pub(crate) fn evals(&mut self, commands: &[Command], from: usize, t: f64, out: &mut [Derivs]) {
+        self.check(commands.len(), from, out.len());
+        if t.is_nan() {
+            out.fill(Derivs::NAN);
+            return;
+        }
+        let commands_from = &commands[from..];
+        if !Self::batched(commands_from, t) {
+            for ((o, c), hint) in out
+                .iter_mut()
+                .zip(commands_from)
+                .zip(&mut self.hint[from..])
+            {
+                let k = piece_near(&c.pieces, |p| p.t, *hint, t);
+                if let Some(k) = k {
+                    *hint = k;
+                }
+                *o = c.eval_piece(k, t);
+            }
+            return;
+        }
+        self.locate(commands, from, t);
+        for (((o, c), &k), &(cos, sin)) in out
+            .iter_mut()
+            .zip(commands_from)
+            .zip(&self.piece[from..])
+            .zip(&self.cs[from..])
+        {
+            *o = match k {
+                None => Derivs::constant(c.initial),
+                Some(k) => {
+                    let p = &c.pieces[k];
+                    p.eval_local_with(t - p.t, (sin, cos))
+                }
+            };
+        }
     }
 }
 
@@ -668,6 +807,119 @@ pub(crate) fn fig5_like() -> Command {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// A command from eight numbers in [0, 1): a hold, then a ramp, a sine, a step and a smooth
+    /// step, or (for `r[7]` ≥ 0.5) pieces that end in a sinusoid of phase φ going on for ever.
+    fn mixed_command(r: [f64; 8]) -> Command {
+        if r[7] >= 0.5 {
+            let sine = Piece {
+                t: 2.0 * r[0],
+                coefficients: vec![r[1] - 0.5, 0.1 * r[2]],
+                A: r[3] - 0.5,
+                omega: 30.0 * r[4],
+                phi: 6.0 * r[5] - 3.0,
+            };
+            let ramp = Piece::polynomial(-1.0 + r[6], vec![0.2, -0.3 * r[6]]);
+            return Command::from_pieces(r[1], vec![ramp, sine]).unwrap();
+        }
+        let a = 3.0 * r[0];
+        Command::from_segments(
+            r[1] - 0.5,
+            &[
+                Segment::Ramp {
+                    at: a,
+                    slope: r[2] - 0.5,
+                    duration: 0.5 + r[3],
+                },
+                Segment::Sine {
+                    at: a + 2.0,
+                    frequency: 0.2 + 5.0 * r[4],
+                    amplitude: r[5] - 0.5,
+                    duration: 1.0 + 2.0 * r[6],
+                },
+                Segment::Step {
+                    at: a + 6.0,
+                    to: r[6],
+                },
+                Segment::SmoothStep {
+                    at: a + 7.0,
+                    to: -r[2],
+                    duration: 0.5 + r[7],
+                },
+            ],
+        )
+        .unwrap()
+    }
+
+    /// The bound on how far a batch's value (derivative `d`) may be from one command's alone: the
+    /// sine or cosine within one unit in the last place (≤ ε), carried by the sinusoid's term
+    /// A ω^d, and one rounding of the product and of the sum each, of the result's size.
+    fn batch_bound(c: &Command, d: i32, x: f64) -> f64 {
+        let term = c
+            .pieces()
+            .iter()
+            .map(|p| p.A.abs() * p.omega.abs().powi(d))
+            .fold(0.0, f64::max);
+        4.0 * f64::EPSILON * (term + x.abs())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// A batch gives each command's value and derivatives as the command alone does: bit for bit
+        /// below `BATCH_FROM` commands (and at a NaN time), within `batch_bound` from it on; at times
+        /// that go forward, jump back, fall before the first piece and onto the breakpoints.
+        #[test]
+        fn a_batch_of_commands_is_each_command_alone(
+            r in prop::collection::vec(prop::array::uniform8(0.0f64..1.0), 1..24),
+            times in prop::collection::vec(-2.0f64..14.0, 1..24),
+            from_r in 0.0f64..1.0,
+            far in prop::bool::ANY,
+        ) {
+            let commands: Vec<Command> = r.into_iter().map(mixed_command).collect();
+            let m = commands.len();
+            let from = ((m as f64 * from_r) as usize).min(m);
+            let mut times = times;
+            // a breakpoint of the first command, a NaN, and (far) times where the phases pass 2¹⁹ rad
+            times.extend(commands[0].breakpoints().take(2));
+            times.push(f64::NAN);
+            if far {
+                times.extend([2.0e4, 2.0e4 + 1e-3, 1.0]);
+            }
+            let mut batch = CommandBatch::new(m);
+            let mut values = vec![0.0; m];
+            let mut evals = vec![Derivs::default(); m - from];
+            for &t in &times {
+                batch.values(&commands, t, &mut values);
+                batch.evals(&commands, from, t, &mut evals);
+                let exact = m - from < crate::trig::BATCH_FROM || t.is_nan();
+                for (i, c) in commands.iter().enumerate() {
+                    let alone = c.eval(t);
+                    let v = values[i];
+                    if m < crate::trig::BATCH_FROM || t.is_nan() {
+                        prop_assert_eq!(v.to_bits(), c.value(t).to_bits(), "value {} at t = {}", i, t);
+                    } else {
+                        prop_assert!((v - alone.q).abs() <= batch_bound(c, 0, alone.q),
+                            "value {} at t = {}: {} against {}", i, t, v, alone.q);
+                    }
+                    if i < from {
+                        continue;
+                    }
+                    let e = evals[i - from];
+                    let pairs = [(e.q, alone.q), (e.qd, alone.qd), (e.qdd, alone.qdd), (e.qddd, alone.qddd)];
+                    for (d, (b, a)) in pairs.into_iter().enumerate() {
+                        if exact {
+                            prop_assert_eq!(b.to_bits(), a.to_bits(), "derivative {} of {} at t = {}", d, i, t);
+                        } else {
+                            prop_assert!((b - a).abs() <= batch_bound(c, d as i32, a),
+                                "derivative {} of {} at t = {}: {} against {}", d, i, t, b, a);
+                        }
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_value_alone_is_evals_q_bit_for_bit_and_so_is_the_onward_search() {

@@ -14,7 +14,7 @@
 #![allow(non_snake_case)]
 
 use crate::balance::{balanced_q1, Balance, BalanceMotion};
-use crate::command::{Command, CommandSpec, Segment};
+use crate::command::{Command, CommandBatch, CommandSpec, Segment};
 use crate::error::{Error, Result};
 use crate::filter::{ExactFilter, GridSettings, StitchedFilter, TcSwitch, VaryingTcFilter};
 use crate::model::Model;
@@ -176,11 +176,13 @@ pub struct Plan {
     tc_source: Option<TcFn>,
     channels: Vec<Channel>,
     /// The online filters of every coordinate, if the filter is online with a constant Tc, and
-    /// scratch for their new far samples, and each command's piece at the last far sample (the far
-    /// sample's time only grows: [`Command::value_onward`]).
+    /// scratch for their new far samples, evaluated together (`CommandBatch`).
     online: Option<PreviewBank>,
     far: Vec<f64>,
-    far_piece: Vec<usize>,
+    far_batch: CommandBatch,
+    /// Every command at the time of the last [`Plan::commands_at`], evaluated together.
+    now: Vec<Derivs>,
+    now_batch: CommandBatch,
     Tc_filter: f64,
     horizon: f64,
 }
@@ -333,7 +335,9 @@ impl Plan {
         };
         Ok(Plan {
             far: vec![0.0; commands.len()],
-            far_piece: vec![0; commands.len()],
+            far_batch: CommandBatch::new(commands.len()),
+            now: vec![Derivs::NAN; commands.len()],
+            now_batch: CommandBatch::new(commands.len()),
             commands,
             schedule,
             tc_source,
@@ -357,6 +361,23 @@ impl Plan {
     /// The command of coordinate k (0 = y2) at t.
     pub fn command(&self, k: usize, t: f64) -> Derivs {
         self.commands[k].eval(t)
+    }
+
+    /// The commands of coordinates `from` on at t: [`Plan::command`]`(k, t)` for k = `from` ..
+    /// [`Plan::len`], for a caller that needs them all at once (the paper's controller, each control
+    /// period, from 1 for the y3 commands). From [`crate::trig::BATCH_FROM`] coordinates on, the
+    /// sines and cosines of the sinusoids come from one batch, within one unit in the last place of
+    /// the C library's that `command` calls, and so the results within a few units in the last place
+    /// of the sinusoids' terms; below, `command`'s bit for bit. No allocation. Panics if `from` >
+    /// `len()`.
+    pub fn commands_at(&mut self, t: f64, from: usize) -> &[Derivs] {
+        assert!(
+            from <= self.commands.len(),
+            "commands_at: from {from} > len()"
+        );
+        self.now_batch
+            .evals(&self.commands, from, t, &mut self.now[from..]);
+        &self.now[from..]
     }
 
     /// The value alone of coordinate k's command at t ([`Command::value`]: `command(k, t).q`, bit for
@@ -387,14 +408,7 @@ impl Plan {
     pub fn tick(&mut self) {
         if let Some(bank) = &mut self.online {
             let t = bank.next_sample_time();
-            for ((x, c), k) in self
-                .far
-                .iter_mut()
-                .zip(&self.commands)
-                .zip(&mut self.far_piece)
-            {
-                *x = c.value_onward(k, t);
-            }
+            self.far_batch.values(&self.commands, t, &mut self.far);
             bank.tick(&self.far);
         }
         let mut tc_far = None;

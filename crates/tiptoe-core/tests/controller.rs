@@ -258,3 +258,84 @@ fn closed_loop_tracks_a_filtered_ramp_with_the_designed_delay() {
         "ramp lag {lag} s, designed 0.05 s"
     );
 }
+
+/// The law's own reference, whose commands a plan evaluates in one batch (`Plan::commands_at`), gives
+/// the torques of the same reference built one command at a time (`Plan::command`): bit for bit on a
+/// 5-link chain (3 y3 commands, below the batch's 8), within 1e-12 of the torques' size on a 12-link
+/// one (11 commands, whose sines and cosines the batch computes within one unit in the last place),
+/// with a sine on every coordinate and the online filters ticked between the outputs.
+#[test]
+fn the_laws_batched_reference_gives_the_torques_of_one_command_at_a_time() {
+    use tiptoe_core::command::Segment;
+    for (links, exact) in [(5, true), (12, false)] {
+        let m = Model::chain(links, 1.0 / links as f64, 1.0 / links as f64).unwrap();
+        let n = m.dof();
+        let mut W = vec![0.0; n - 1];
+        W[0] = 1.0;
+        let spec = PlanSpec {
+            commands: (0..n - 1)
+                .map(|k| CommandSpec {
+                    initial: 0.0,
+                    segments: vec![Segment::Sine {
+                        at: 0.01 * k as f64,
+                        frequency: 1.0 + 0.1 * k as f64,
+                        amplitude: 0.1,
+                        duration: 100.0,
+                    }],
+                })
+                .collect(),
+            W,
+            redefinitions: vec![],
+            start: 0.0,
+            end: 1.0,
+            filter: FilterSettings {
+                kind: FilterKind::Online,
+                Tc: Some(0.25),
+                Tc_scale: 1.0,
+                horizon: None,
+                dt: 1e-3,
+            },
+        };
+        let plan = || Plan::new(&m, &spec).unwrap();
+        let s = settings("-1/Tc,-20,-20,-20", "-20,-20");
+        let mut batched = Featherstone::new(m.clone(), plan(), &s).unwrap();
+        let mut alone = Featherstone::new(m.clone(), plan(), &s).unwrap();
+        let q: Vec<f64> = (0..n).map(|i| 0.05 + 0.01 * i as f64).collect();
+        let qd: Vec<f64> = (0..n).map(|i| 0.1 - 0.01 * i as f64).collect();
+        let mut signals = vec![0.0; batched.signal_names().len()];
+        let (mut tau_b, mut tau_a) = (vec![0.0; n - 1], vec![0.0; n - 1]);
+        for tick in 0..300 {
+            let t = tick as f64 * 1e-3;
+            let s = Sensed { t, q: &q, qd: &qd };
+            batched.output(&s, &mut tau_b, &mut signals).unwrap();
+            let p = alone.plan();
+            let y3c: Vec<Derivs> = (1..n - 1).map(|k| p.command(k, t)).collect();
+            let y3d_f: Vec<f64> = (1..n - 1).map(|k| p.filtered(k, t).qd).collect();
+            let r = Reference {
+                y2f: p.filtered(0, t),
+                y3c: &y3c,
+                y3d_f: &y3d_f,
+            };
+            alone.output_for(&s, &r, &mut tau_a).unwrap();
+            let size = tau_a.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            for (j, (b, a)) in tau_b.iter().zip(&tau_a).enumerate() {
+                if exact {
+                    assert_eq!(
+                        b.to_bits(),
+                        a.to_bits(),
+                        "{links} links, t = {t} s, τ{}",
+                        j + 2
+                    );
+                } else {
+                    assert!(
+                        (b - a).abs() <= 1e-12 * size,
+                        "{links} links, t = {t} s, τ{}: {b} against {a}",
+                        j + 2
+                    );
+                }
+            }
+            batched.update(&s, 1e-3).unwrap();
+            alone.update(&s, 1e-3).unwrap();
+        }
+    }
+}

@@ -579,19 +579,21 @@ impl Featherstone {
         let (pk, ck) = (self.plan_index(), self.control_index());
         if pk == ck {
             self.y2f = self.plan.filtered(0, t);
+            self.y3c.copy_from_slice(self.plan.commands_at(t, 1));
             for k in 0..n3 {
-                self.y3c[k] = self.plan.command(k + 1, t);
                 self.y3d_f[k] = self.plan.filtered(k + 1, t).qd;
             }
         } else {
             // the command in joint space (q_a = G_plan y), then in this law's coordinates
             // (y = G_law⁻¹ q_a), for the filtered and the raw signals, each derivative separately
             // (G is constant)
-            for k in 0..=n3 {
-                let (f, c) = (self.plan.filtered(k, t), self.plan.command(k, t));
-                let [a, b, cc, d, e, g] = &mut self.conv;
-                (a[k], b[k], cc[k]) = (f.q, f.qd, f.qdd);
+            let [a, b, cc, d, e, g] = &mut self.conv;
+            for (k, c) in self.plan.commands_at(t, 0).iter().enumerate() {
                 (d[k], e[k], g[k]) = (c.q, c.qd, c.qdd);
+            }
+            for k in 0..=n3 {
+                let f = self.plan.filtered(k, t);
+                (a[k], b[k], cc[k]) = (f.q, f.qd, f.qdd);
             }
             let schedule = self.plan.schedule();
             let (from, to) = (schedule.motion(pk), schedule.motion(ck));
