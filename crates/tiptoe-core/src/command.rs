@@ -96,16 +96,23 @@ impl Piece {
 
     /// [`Piece::eval_local`] given the sine and cosine of the sinusoid's phase ωτ + φ (ignored without
     /// a sinusoid), for a caller that needs them too (the exact filter).
-    pub(crate) fn eval_local_with(&self, tau: f64, (s, c): (f64, f64)) -> Derivs {
+    pub(crate) fn eval_local_with(&self, tau: f64, sin_cos: (f64, f64)) -> Derivs {
         let mut d = poly_derivs(&self.coefficients, tau);
         if self.A != 0.0 {
-            let (A, w) = (self.A, self.omega);
-            d.q += A * s;
-            d.qd += A * w * c;
-            d.qdd -= A * w * w * s;
-            d.qddd -= A * w * w * w * c;
+            self.add_sinusoid(&mut d, sin_cos);
         }
         d
+    }
+
+    /// Adds the sinusoid's value and derivatives, given the sine and cosine of its phase, to the
+    /// polynomial's `d`.
+    #[inline(always)]
+    fn add_sinusoid(&self, d: &mut Derivs, (s, c): (f64, f64)) {
+        let (A, w) = (self.A, self.omega);
+        d.q += A * s;
+        d.qd += A * w * c;
+        d.qdd -= A * w * w * s;
+        d.qddd -= A * w * w * w * c;
     }
 
     /// True if the piece is a constant (degree-0 polynomial, no sinusoid).
@@ -499,16 +506,25 @@ impl Command {
         self.value_of_piece(k, t)
     }
 
+    /// Whether piece `k` (`None`: the initial hold) has a sinusoid.
+    #[cfg(test)]
+    fn in_sinusoid(&self, k: Option<usize>) -> bool {
+        k.is_some_and(|k| self.pieces[k].A != 0.0)
+    }
+
     /// The value alone of piece `k` (or of the initial hold for `None`) at `t`: the `q` of
     /// [`Command::eval_piece`], by the same operations.
     fn value_of_piece(&self, k: Option<usize>, t: f64) -> f64 {
-        self.value_of_piece_with(k, t, f64::sin)
+        let q = self.polynomial_value(k, t);
+        match k.map(|k| &self.pieces[k]) {
+            Some(p) if p.A != 0.0 => q + p.A * p.phase(t - p.t).sin(),
+            _ => q,
+        }
     }
 
-    /// [`Command::value_of_piece`] with the sine of the sinusoid's phase ωτ + φ from `sine` (called
-    /// only with a sinusoid), for [`CommandBatch`], which computes the sines of many commands at once.
+    /// The value of piece `k`'s polynomial (or of the initial hold for `None`) at `t`.
     #[inline(always)]
-    fn value_of_piece_with(&self, k: Option<usize>, t: f64, sine: impl FnOnce(f64) -> f64) -> f64 {
+    fn polynomial_value(&self, k: Option<usize>, t: f64) -> f64 {
         match k {
             None => self.initial,
             Some(k) => {
@@ -518,9 +534,6 @@ impl Command {
                 let mut q = 0.0;
                 for &ci in p.coefficients.iter().rev() {
                     q = q * tau + ci;
-                }
-                if p.A != 0.0 {
-                    q += p.A * sine(p.phase(tau));
                 }
                 q
             }
@@ -552,21 +565,26 @@ impl Command {
 /// far samples and its references for every coordinate, each control period (on a 64-link chain
 /// with a sine on every joint, those were 126 calls, about 30 % of the period).
 ///
-/// Each command keeps its own hint of the piece in force (its times come close together, as
-/// [`Command::value_onward`]'s do). From [`crate::trig::BATCH_FROM`] commands on, every value is
-/// computed by the same operations as one command's alone except its sine and cosine, which are
-/// within one unit in the last place of the C library's; below, the results are one command's alone,
-/// bit for bit (so the paper's robots, with one or two commands, compute what they did). No allocation
-/// after [`CommandBatch::new`].
+/// One pass over the commands finds each one's piece (by a hint of its own: its times come close
+/// together, as [`Command::value_onward`]'s do) and evaluates its polynomial, and notes the
+/// sinusoids' phases; a second pass over the sinusoids alone adds their terms. Where
+/// [`crate::trig::BATCH_FROM`] or more are in a sinusoid at that time, their sines and cosines come
+/// from one batch, within one unit in the last place of the C library's, and everything else is
+/// computed by the same operations as for one command alone; with fewer, each takes the C library's,
+/// and every result is one command's alone, bit for bit (so the paper's robots, with one or two
+/// commands, compute what they did: below `BATCH_FROM` commands, each is evaluated alone). No
+/// allocation after [`CommandBatch::new`].
 #[derive(Debug, Clone)]
 pub(crate) struct CommandBatch {
     /// Each command's piece at the last time asked (0 before any).
     hint: Vec<usize>,
-    /// Each command's piece in force at the time of this batch.
-    piece: Vec<Option<usize>>,
-    /// Each command's sinusoid's phase ωτ + φ (rad), 0 without a sinusoid.
+    /// The commands in a sinusoid at the time of this batch, with the piece (the first `sines`
+    /// entries) ...
+    sine: Vec<(usize, usize)>,
+    sines: usize,
+    /// ... their phases ωτ + φ (rad) ...
     phase: Vec<f64>,
-    /// (cos, sin) of each phase.
+    /// ... and (cos, sin) of each phase.
     cs: Vec<(f64, f64)>,
 }
 
@@ -575,15 +593,11 @@ impl CommandBatch {
     pub(crate) fn new(m: usize) -> Self {
         CommandBatch {
             hint: vec![0; m],
-            piece: vec![None; m],
+            sine: vec![(0, 0); m],
+            sines: 0,
             phase: vec![0.0; m],
             cs: vec![(1.0, 0.0); m],
         }
-    }
-
-    /// Whether the commands go through one batch of sines and cosines (else one by one).
-    fn batched(commands: &[Command], t: f64) -> bool {
-        commands.len() >= crate::trig::BATCH_FROM && !t.is_nan()
     }
 
     /// Checks that the batch was made for `all` commands and that `out` holds those from `from` on.
@@ -591,26 +605,38 @@ impl CommandBatch {
         assert!(all == self.hint.len() && from <= all && out == all - from);
     }
 
-    /// Each command's piece in force at `t` (by its hint) and its sinusoid's phase, then the sines
-    /// and cosines of all the phases, for the commands from `from` on.
-    fn locate(&mut self, commands: &[Command], from: usize, t: f64) {
-        for (((c, hint), piece), phase) in commands[from..]
-            .iter()
-            .zip(&mut self.hint[from..])
-            .zip(&mut self.piece[from..])
-            .zip(&mut self.phase[from..])
-        {
-            let k = piece_near(&c.pieces, |p| p.t, *hint, t);
-            if let Some(k) = k {
-                *hint = k;
-            }
-            *piece = k;
-            *phase = match k.map(|k| &c.pieces[k]) {
-                Some(p) if p.A != 0.0 => p.phase(t - p.t),
-                _ => 0.0,
-            };
+    /// Command `i`'s piece in force at `t` (`t` not NaN), by its hint; notes its phase if the piece
+    /// has a sinusoid.
+    #[inline(always)]
+    fn locate(&mut self, i: usize, c: &Command, t: f64) -> Option<usize> {
+        let k = piece_near(&c.pieces, |p| p.t, self.hint[i], t)?;
+        self.hint[i] = k;
+        let p = &c.pieces[k];
+        if p.A != 0.0 {
+            self.sine[self.sines] = (i, k);
+            self.phase[self.sines] = p.phase(t - p.t);
+            self.sines += 1;
         }
-        crate::trig::sin_cos_into(&self.phase[from..], &mut self.cs[from..]);
+        Some(k)
+    }
+
+    /// The sines and cosines of the noted phases: one batch from `BATCH_FROM` on, else the C
+    /// library's `sin_cos`, or its `sin` alone (the cosine then NaN) if not `cosines`.
+    fn sines_and_cosines(&mut self, cosines: bool) {
+        let s = self.sines;
+        let (phase, cs) = (&self.phase[..s], &mut self.cs[..s]);
+        if s >= crate::trig::BATCH_FROM {
+            crate::trig::sin_cos_into(phase, cs);
+        } else if cosines {
+            for (&x, cs) in phase.iter().zip(cs) {
+                let (sin, cos) = x.sin_cos();
+                *cs = (cos, sin);
+            }
+        } else {
+            for (&x, cs) in phase.iter().zip(cs) {
+                *cs = (f64::NAN, x.sin());
+            }
+        }
     }
 
     /// `out[i]` = `commands[i]`'s value at `t` ([`Command::value`]; see the type's documentation for
@@ -618,15 +644,25 @@ impl CommandBatch {
     #[inline]
     pub(crate) fn values(&mut self, commands: &[Command], t: f64, out: &mut [f64]) {
         self.check(commands.len(), 0, out.len());
-        if !Self::batched(commands, t) {
+        if commands.len() < crate::trig::BATCH_FROM {
+            // too few for a batch: each alone, as they were before there was one
             for ((o, c), hint) in out.iter_mut().zip(commands).zip(&mut self.hint) {
                 *o = c.value_onward(hint, t);
             }
             return;
         }
-        self.locate(commands, 0, t);
-        for (((o, c), &k), &(_, s)) in out.iter_mut().zip(commands).zip(&self.piece).zip(&self.cs) {
-            *o = c.value_of_piece_with(k, t, |_| s);
+        if t.is_nan() {
+            out.fill(f64::NAN);
+            return;
+        }
+        self.sines = 0;
+        for (i, (c, o)) in commands.iter().zip(out.iter_mut()).enumerate() {
+            let k = self.locate(i, c, t);
+            *o = c.polynomial_value(k, t);
+        }
+        self.sines_and_cosines(false);
+        for (&(i, k), &(_, sin)) in self.sine[..self.sines].iter().zip(&self.cs) {
+            out[i] += commands[i].pieces[k].A * sin;
         }
     }
 
@@ -636,39 +672,29 @@ impl CommandBatch {
     #[inline]
     pub(crate) fn evals(&mut self, commands: &[Command], from: usize, t: f64, out: &mut [Derivs]) {
         self.check(commands.len(), from, out.len());
+        if commands.len() - from < crate::trig::BATCH_FROM {
+            for (o, c) in out.iter_mut().zip(&commands[from..]) {
+                *o = c.eval(t);
+            }
+            return;
+        }
         if t.is_nan() {
             out.fill(Derivs::NAN);
             return;
         }
-        let commands_from = &commands[from..];
-        if !Self::batched(commands_from, t) {
-            for ((o, c), hint) in out
-                .iter_mut()
-                .zip(commands_from)
-                .zip(&mut self.hint[from..])
-            {
-                let k = piece_near(&c.pieces, |p| p.t, *hint, t);
-                if let Some(k) = k {
-                    *hint = k;
-                }
-                *o = c.eval_piece(k, t);
-            }
-            return;
-        }
-        self.locate(commands, from, t);
-        for (((o, c), &k), &(cos, sin)) in out
-            .iter_mut()
-            .zip(commands_from)
-            .zip(&self.piece[from..])
-            .zip(&self.cs[from..])
-        {
-            *o = match k {
+        self.sines = 0;
+        for ((i, c), o) in commands.iter().enumerate().skip(from).zip(out.iter_mut()) {
+            *o = match self.locate(i, c, t) {
                 None => Derivs::constant(c.initial),
                 Some(k) => {
                     let p = &c.pieces[k];
-                    p.eval_local_with(t - p.t, (sin, cos))
+                    poly_derivs(&p.coefficients, t - p.t)
                 }
             };
+        }
+        self.sines_and_cosines(true);
+        for (&(i, k), &(cos, sin)) in self.sine[..self.sines].iter().zip(&self.cs) {
+            commands[i].pieces[k].add_sinusoid(&mut out[i - from], (sin, cos));
         }
     }
 }
@@ -864,6 +890,43 @@ mod tests {
         4.0 * f64::EPSILON * (term + x.abs())
     }
 
+    /// Of twelve commands, three in a sinusoid (fewer than `BATCH_FROM`): their sines and cosines
+    /// are the C library's, so every value is one command's alone, bit for bit, at a thousand times
+    /// (the batch's own loop differs from the library by one unit in the last place on about 6 % of
+    /// angles, so a batch here would show).
+    #[test]
+    fn few_sinusoids_among_many_commands_take_the_librarys_sines() {
+        let commands: Vec<Command> = (0..12)
+            .map(|i| {
+                let x = i as f64 / 12.0;
+                let mut r = [x, 0.3, 0.7 * x, 0.5, x, 0.9 - x, 0.2, 0.2];
+                r[7] = if i < 3 { 0.7 } else { 0.2 };
+                let c = mixed_command(r);
+                if i < 3 {
+                    c
+                } else {
+                    Command::builder(x).ramp(0.0, 0.1, 100.0).build().unwrap()
+                }
+            })
+            .collect();
+        let mut batch = CommandBatch::new(12);
+        let (mut values, mut evals) = (vec![0.0; 12], vec![Derivs::default(); 12]);
+        for j in 0..1000 {
+            let t = 3.0 + 1.234e-3 * j as f64;
+            batch.values(&commands, t, &mut values);
+            batch.evals(&commands, 0, t, &mut evals);
+            for (i, c) in commands.iter().enumerate() {
+                let alone = c.eval(t);
+                assert_eq!(
+                    values[i].to_bits(),
+                    c.value(t).to_bits(),
+                    "value {i} at t = {t}"
+                );
+                assert_eq!(evals[i], alone, "command {i} at t = {t}");
+            }
+        }
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
 
@@ -890,14 +953,18 @@ mod tests {
             let mut batch = CommandBatch::new(m);
             let mut values = vec![0.0; m];
             let mut evals = vec![Derivs::default(); m - from];
+            // fewer than BATCH_FROM commands in a sinusoid at t: each alone, bit for bit
+            let few = |cs: &[Command], t: f64| {
+                cs.iter().filter(|c| c.in_sinusoid(c.piece_index(t))).count() < crate::trig::BATCH_FROM
+            };
             for &t in &times {
                 batch.values(&commands, t, &mut values);
                 batch.evals(&commands, from, t, &mut evals);
-                let exact = m - from < crate::trig::BATCH_FROM || t.is_nan();
+                let exact = few(&commands[from..], t) || t.is_nan();
                 for (i, c) in commands.iter().enumerate() {
                     let alone = c.eval(t);
                     let v = values[i];
-                    if m < crate::trig::BATCH_FROM || t.is_nan() {
+                    if few(&commands, t) || t.is_nan() {
                         prop_assert_eq!(v.to_bits(), c.value(t).to_bits(), "value {} at t = {}", i, t);
                     } else {
                         prop_assert!((v - alone.q).abs() <= batch_bound(c, 0, alone.q),

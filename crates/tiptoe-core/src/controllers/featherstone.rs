@@ -579,7 +579,9 @@ impl Featherstone {
         let (pk, ck) = (self.plan_index(), self.control_index());
         if pk == ck {
             self.y2f = self.plan.filtered(0, t);
-            self.y3c.copy_from_slice(self.plan.commands_at(t, 1));
+            if n3 > 0 {
+                self.y3c.copy_from_slice(self.plan.commands_at(t, 1));
+            }
             for k in 0..n3 {
                 self.y3d_f[k] = self.plan.filtered(k + 1, t).qd;
             }
