@@ -179,12 +179,19 @@ pub struct Plan {
     /// scratch for their new far samples, evaluated together (`CommandBatch`).
     online: Option<PreviewBank>,
     far: Vec<f64>,
-    far_batch: CommandBatch,
-    /// Every command at the time of the last [`Plan::commands_at`], evaluated together.
-    now: Vec<Derivs>,
-    now_batch: CommandBatch,
+    /// The batches of the far samples and of [`Plan::commands_at`] (boxed: a plan is part of a
+    /// control law, whose other fields should not move for scratch that short plans hardly touch).
+    batches: Box<Batches>,
     Tc_filter: f64,
     horizon: f64,
+}
+
+/// A plan's evaluations of all its commands at once: the far samples, and every command at the time
+/// of the last [`Plan::commands_at`] (`at`).
+struct Batches {
+    far: CommandBatch,
+    now: CommandBatch,
+    at: Vec<Derivs>,
 }
 
 impl std::fmt::Debug for Plan {
@@ -335,9 +342,11 @@ impl Plan {
         };
         Ok(Plan {
             far: vec![0.0; commands.len()],
-            far_batch: CommandBatch::new(commands.len()),
-            now: vec![Derivs::NAN; commands.len()],
-            now_batch: CommandBatch::new(commands.len()),
+            batches: Box::new(Batches {
+                far: CommandBatch::new(commands.len()),
+                now: CommandBatch::new(commands.len()),
+                at: vec![Derivs::NAN; commands.len()],
+            }),
             commands,
             schedule,
             tc_source,
@@ -364,20 +373,20 @@ impl Plan {
     }
 
     /// The commands of coordinates `from` on at t: [`Plan::command`]`(k, t)` for k = `from` ..
-    /// [`Plan::len`], for a caller that needs them all at once (the paper's controller, each control
-    /// period, from 1 for the y3 commands). From [`crate::trig::BATCH_FROM`] coordinates on, the
-    /// sines and cosines of the sinusoids come from one batch, within one unit in the last place of
-    /// the C library's that `command` calls, and so the results within a few units in the last place
-    /// of the sinusoids' terms; below, `command`'s bit for bit. No allocation. Panics if `from` >
-    /// `len()`.
+    /// [`Plan::len`], for a caller that needs them all at once (the paper's controller's y3 commands,
+    /// each control period, where there are 8 or more). Where 8 or more of them are in a sinusoid at
+    /// t ([`crate::trig::BATCH_FROM`]), the sinusoids' sines and cosines come from one batch
+    /// ([`crate::trig::sin_cos_into`]), within one unit in the last place of the C library's that
+    /// `command` calls, so the results are within a few units in the last place of the sinusoids'
+    /// terms; otherwise they are `command`'s, bit for bit. No allocation. Panics if `from` > `len()`.
     pub fn commands_at(&mut self, t: f64, from: usize) -> &[Derivs] {
         assert!(
             from <= self.commands.len(),
             "commands_at: from {from} > len()"
         );
-        self.now_batch
-            .evals(&self.commands, from, t, &mut self.now[from..]);
-        &self.now[from..]
+        let b = &mut *self.batches;
+        b.now.evals(&self.commands, from, t, &mut b.at[from..]);
+        &b.at[from..]
     }
 
     /// The value alone of coordinate k's command at t ([`Command::value`]: `command(k, t).q`, bit for
@@ -408,7 +417,7 @@ impl Plan {
     pub fn tick(&mut self) {
         if let Some(bank) = &mut self.online {
             let t = bank.next_sample_time();
-            self.far_batch.values(&self.commands, t, &mut self.far);
+            self.batches.far.values(&self.commands, t, &mut self.far);
             bank.tick(&self.far);
         }
         let mut tc_far = None;

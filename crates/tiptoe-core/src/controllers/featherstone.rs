@@ -579,8 +579,13 @@ impl Featherstone {
         let (pk, ck) = (self.plan_index(), self.control_index());
         if pk == ck {
             self.y2f = self.plan.filtered(0, t);
-            if n3 > 0 {
+            if n3 >= crate::trig::BATCH_FROM {
+                // the sinusoids' sines and cosines in one batch
                 self.y3c.copy_from_slice(self.plan.commands_at(t, 1));
+            } else {
+                for k in 0..n3 {
+                    self.y3c[k] = self.plan.command(k + 1, t);
+                }
             }
             for k in 0..n3 {
                 self.y3d_f[k] = self.plan.filtered(k + 1, t).qd;
