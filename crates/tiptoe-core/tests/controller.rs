@@ -9,6 +9,9 @@ use tiptoe_core::{
     FilterSettings, GainSchedule, Model, Plan, PlanSpec, Reference, Sensed,
 };
 
+#[path = "../benches/common/tick_law.rs"]
+mod tick_law;
+
 fn model(f: &str) -> Model {
     Model::from_file(format!("{}/../../models/{f}", env!("CARGO_MANIFEST_DIR"))).unwrap()
 }
@@ -259,47 +262,19 @@ fn closed_loop_tracks_a_filtered_ramp_with_the_designed_delay() {
     );
 }
 
-/// The law's own reference, whose commands a plan evaluates in one batch (`Plan::commands_at`), gives
-/// the torques of the same reference built one command at a time (`Plan::command`): bit for bit on a
-/// 5-link chain (3 y3 commands, below the batch's 8), within 1e-12 of the torques' size on a 12-link
-/// one (11 commands, whose sines and cosines the batch computes within one unit in the last place),
-/// with a sine on every coordinate and the online filters ticked between the outputs.
+/// The tick benchmark's law (`benches/common/tick_law.rs`: a sine on every coordinate, the online
+/// filters), whose y3 commands a plan evaluates in one batch (`Plan::commands_at`), gives the torques
+/// of the same reference built one command at a time (`Plan::command`): bit for bit on a 5-link chain
+/// (3 y3 commands, below the batch's 8), within 1e-12 of the torques' size on a 12-link one (11
+/// commands, whose sines and cosines the batch computes within one unit in the last place), with
+/// the online filters ticked between the outputs.
 #[test]
 fn the_laws_batched_reference_gives_the_torques_of_one_command_at_a_time() {
-    use tiptoe_core::command::Segment;
+    use tick_law::{chain, law, Commands};
     for (links, exact) in [(5, true), (12, false)] {
-        let m = Model::chain(links, 1.0 / links as f64, 1.0 / links as f64).unwrap();
-        let n = m.dof();
-        let mut W = vec![0.0; n - 1];
-        W[0] = 1.0;
-        let spec = PlanSpec {
-            commands: (0..n - 1)
-                .map(|k| CommandSpec {
-                    initial: 0.0,
-                    segments: vec![Segment::Sine {
-                        at: 0.01 * k as f64,
-                        frequency: 1.0 + 0.1 * k as f64,
-                        amplitude: 0.1,
-                        duration: 100.0,
-                    }],
-                })
-                .collect(),
-            W,
-            redefinitions: vec![],
-            start: 0.0,
-            end: 1.0,
-            filter: FilterSettings {
-                kind: FilterKind::Online,
-                Tc: Some(0.25),
-                Tc_scale: 1.0,
-                horizon: None,
-                dt: 1e-3,
-            },
-        };
-        let plan = || Plan::new(&m, &spec).unwrap();
-        let s = settings("-1/Tc,-20,-20,-20", "-20,-20");
-        let mut batched = Featherstone::new(m.clone(), plan(), &s).unwrap();
-        let mut alone = Featherstone::new(m.clone(), plan(), &s).unwrap();
+        let mut batched = law(chain(links), Commands::Sine);
+        let mut alone = law(chain(links), Commands::Sine);
+        let n = batched.dof();
         let q: Vec<f64> = (0..n).map(|i| 0.05 + 0.01 * i as f64).collect();
         let qd: Vec<f64> = (0..n).map(|i| 0.1 - 0.01 * i as f64).collect();
         let mut signals = vec![0.0; batched.signal_names().len()];
