@@ -12,7 +12,7 @@
 #[path = "../benches/common/tick_law.rs"]
 mod tick_law;
 
-use tick_law::{law, period, robot, Commands};
+use tick_law::{period, robot, try_law, try_period, Commands};
 use tiptoe_core::TorquePath;
 
 fn main() {
@@ -26,7 +26,13 @@ fn main() {
     } else {
         Commands::Sine
     };
-    let mut l = law(robot(name), commands);
+    let fail = |e: String| -> ! {
+        eprintln!("tick_blocks: {name}: {e}");
+        std::process::exit(2);
+    };
+    let mut l = robot(name)
+        .and_then(|m| try_law(m, commands))
+        .unwrap_or_else(|e| fail(e));
     if args.iter().any(|a| a == "full") {
         l = l.with_torque_path(TorquePath::FullH);
     } else if args.iter().any(|a| a == "recursive") {
@@ -39,6 +45,7 @@ fn main() {
         .unwrap_or(1_000_000);
     let blocks = 100;
     let per_block = (ticks / blocks).max(1);
+    try_period(&mut l).unwrap_or_else(|e| fail(e));
     let mut p = period(&mut l);
     let mut fastest = f64::INFINITY;
     let mut sum = 0.0;
