@@ -570,10 +570,10 @@ impl Command {
 /// sinusoids' phases; a second pass over the sinusoids alone adds their terms. Where
 /// [`crate::trig::BATCH_FROM`] or more are in a sinusoid at that time, their sines and cosines come
 /// from one batch, within one unit in the last place of the C library's, and everything else is
-/// computed by the same operations as for one command alone; with fewer, each takes the C library's,
-/// and every result is one command's alone, bit for bit (so the paper's robots, with one or two
-/// commands, compute what they did: below `BATCH_FROM` commands, each is evaluated alone). No
-/// allocation after [`CommandBatch::new`].
+/// computed by the same operations as for one command alone. With fewer, each takes the C
+/// library's, and every result is one command's alone, bit for bit. Fewer than `BATCH_FROM`
+/// commands are simply evaluated one by one (the paper's robots have one or two). No allocation
+/// after [`CommandBatch::new`].
 #[derive(Debug, Clone)]
 pub(crate) struct CommandBatch {
     /// Each command's piece at the last time asked (0 before any).
@@ -892,8 +892,8 @@ mod tests {
 
     /// Of twelve commands, three in a sinusoid (fewer than `BATCH_FROM`): their sines and cosines
     /// are the C library's, so every value is one command's alone, bit for bit, at a thousand times
-    /// (the batch's own loop differs from the library by one unit in the last place on about 6 % of
-    /// angles, so a batch here would show).
+    /// (had the batch's own loop taken them, which differs from the library by one unit in the last
+    /// place on about 6 % of angles, this would show).
     #[test]
     fn few_sinusoids_among_many_commands_take_the_librarys_sines() {
         let commands: Vec<Command> = (0..12)
@@ -931,8 +931,9 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(64))]
 
         /// A batch gives each command's value and derivatives as the command alone does: bit for bit
-        /// below `BATCH_FROM` commands (and at a NaN time), within `batch_bound` from it on; at times
-        /// that go forward, jump back, fall before the first piece and onto the breakpoints.
+        /// where fewer than `BATCH_FROM` of them are in a sinusoid (and at a NaN time), within
+        /// `batch_bound` otherwise; at times that go forward, jump back, fall before the first piece
+        /// and onto the breakpoints.
         #[test]
         fn a_batch_of_commands_is_each_command_alone(
             r in prop::collection::vec(prop::array::uniform8(0.0f64..1.0), 1..24),

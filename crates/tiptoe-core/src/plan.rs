@@ -179,8 +179,8 @@ pub struct Plan {
     /// scratch for their new far samples, evaluated together (`CommandBatch`).
     online: Option<PreviewBank>,
     far: Vec<f64>,
-    /// The batches of the far samples and of [`Plan::commands_at`] (boxed: a plan is part of a
-    /// control law, whose other fields should not move for scratch that short plans hardly touch).
+    /// The batches of the far samples and of [`Plan::commands_at`] (boxed, so that a plan, which a
+    /// control law holds inline, keeps its size).
     batches: Box<Batches>,
     Tc_filter: f64,
     horizon: f64,
