@@ -620,18 +620,15 @@ impl CommandBatch {
         Some(k)
     }
 
-    /// The sines and cosines of the noted phases: one batch from `BATCH_FROM` on, else the C
-    /// library's `sin_cos`, or its `sin` alone (the cosine then NaN) if not `cosines`.
+    /// The sines and cosines of the noted phases by `sin_cos_into` (one batch from `BATCH_FROM` on,
+    /// the C library's `sin_cos` one by one below), except that fewer than `BATCH_FROM` sines alone
+    /// (not `cosines`) are the C library's `sin`, as [`Command::value`] takes them (the cosine then
+    /// NaN).
     fn sines_and_cosines(&mut self, cosines: bool) {
         let s = self.sines;
         let (phase, cs) = (&self.phase[..s], &mut self.cs[..s]);
-        if s >= crate::trig::BATCH_FROM {
+        if cosines || s >= crate::trig::BATCH_FROM {
             crate::trig::sin_cos_into(phase, cs);
-        } else if cosines {
-            for (&x, cs) in phase.iter().zip(cs) {
-                let (sin, cos) = x.sin_cos();
-                *cs = (cos, sin);
-            }
         } else {
             for (&x, cs) in phase.iter().zip(cs) {
                 *cs = (f64::NAN, x.sin());

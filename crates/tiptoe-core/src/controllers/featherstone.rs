@@ -579,8 +579,10 @@ impl Featherstone {
         let (pk, ck) = (self.plan_index(), self.control_index());
         if pk == ck {
             self.y2f = self.plan.filtered(0, t);
+            // `commands_at` would evaluate fewer than BATCH_FROM one by one too (the same bits),
+            // but through its call the paper's robots' periods measured 3-4 % longer: so below, the
+            // loop the law had before the batch
             if n3 >= crate::trig::BATCH_FROM {
-                // the sinusoids' sines and cosines in one batch
                 self.y3c.copy_from_slice(self.plan.commands_at(t, 1));
             } else {
                 for k in 0..n3 {
