@@ -21,7 +21,6 @@ pub struct DesignArgs<'a> {
 }
 
 pub fn run(path: &Path, s: &StateArgs, d: &DesignArgs, as_json: bool) -> Result<()> {
-    let r = resolve(path, s)?;
     let poles = PoleSet::parse(d.poles).context("--poles")?;
     let zeros = if d.zeros.trim().is_empty() {
         ZeroSet::none()
@@ -34,8 +33,18 @@ pub fn run(path: &Path, s: &StateArgs, d: &DesignArgs, as_json: bool) -> Result<
         motion_gains: MotionGains::parse(d.motion_poles).context("--motion-poles")?,
         filtered: !d.no_filter,
     };
-    let rep = DesignReport::new(&r.model, &r.motion, &r.q, &r.qd, &req)
-        .with_context(|| format!("{} at q = {:?}", path.display(), r.q))?;
+    let rep = match tiptoe_sim::bundled::load_loop_model(path) {
+        Some(lm) => {
+            let (name, y, b, unit) = crate::loops::design_balance(path, lm?, s)?;
+            DesignReport::from_balance(&name, &y, b, unit, &req)
+                .with_context(|| format!("{} at y = {y:?}", path.display()))?
+        }
+        None => {
+            let r = resolve(path, s)?;
+            DesignReport::new(&r.model, &r.motion, &r.q, &r.qd, &req)
+                .with_context(|| format!("{} at q = {:?}", path.display(), r.q))?
+        }
+    };
     {
         let (design, gn) = (&rep.design, rep.design.gains);
         let flat = |v: &[[f64; 2]]| v.iter().flatten().copied().collect::<Vec<f64>>();

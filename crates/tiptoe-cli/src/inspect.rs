@@ -57,6 +57,9 @@ fn num(x: f64) -> serde_json::Value {
 }
 
 pub fn run(path: &Path, s: &StateArgs, as_json: bool) -> Result<ExitCode> {
+    if let Some(lm) = tiptoe_sim::bundled::load_loop_model(path) {
+        return crate::loops::inspect(path, lm?, s, as_json);
+    }
     let r = resolve(path, s)?;
     let (model, q, qd) = (&r.model, &r.q, &r.qd);
     let mut ws = Workspace::new(model);

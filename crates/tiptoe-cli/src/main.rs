@@ -18,6 +18,7 @@ mod design;
 mod finite;
 mod import;
 mod inspect;
+mod loops;
 mod run;
 mod stdout;
 mod sweep;

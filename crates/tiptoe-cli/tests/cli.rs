@@ -416,3 +416,131 @@ fn import_writes_a_model_that_inspects_like_the_toml() {
         "{err}"
     );
 }
+
+#[test]
+#[allow(non_snake_case)]
+fn inspect_and_design_take_a_mechanism_with_kinematic_loops() {
+    // the parallelogram hip upright, by hand: I about the support = Σ m r² + I_c = 9.0275 kg m²,
+    // H_y[0][1] = 2.062 (the bars turn about their pivots, the torso translates), H_y[1][1] = 0.522,
+    // m c_y = 6.61 kg m
+    let (code, out, err) = tiptoe(&["inspect", "models/loops/parallelogram.toml", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let H: Vec<Vec<f64>> = serde_json::from_value(v["H"].clone()).unwrap();
+    let by_hand = [[9.0275, 2.062], [2.062, 0.522]];
+    for r in 0..2 {
+        for c in 0..2 {
+            assert!((H[r][c] - by_hand[r][c]).abs() < 1e-12, "H = {H:?}");
+        }
+    }
+    let G: Vec<Vec<f64>> = serde_json::from_value(v["G"].clone()).unwrap();
+    assert_eq!(
+        G,
+        vec![
+            vec![1.0, 0.0],
+            vec![0.0, 1.0],
+            vec![0.0, -1.0],
+            vec![0.0, 1.0]
+        ]
+    );
+    assert_eq!(v["independent"], serde_json::json!([1, 2]));
+    assert_eq!(v["dependent"], serde_json::json!([3, 4]));
+    let tc = (9.0275f64 / (9.81 * 6.61)).sqrt();
+    assert!(
+        (v["Tc"].as_f64().unwrap() - tc).abs() < 1e-12,
+        "{}",
+        v["Tc"]
+    );
+    let names: Vec<&str> = v["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    for k in v.as_object().unwrap().keys() {
+        assert!(
+            names.contains(&k.as_str()),
+            "key {k} is not described in columns"
+        );
+    }
+    // the text form, and a design at a bent, balanced configuration of the four-bar
+    let (code, out, err) = tiptoe(&["inspect", "models/loops/parallelogram.toml"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("moved by the loops: joints [3, 4] (torso, rear bar)"),
+        "{out}"
+    );
+    let (code, out, err) = tiptoe(&[
+        "design",
+        "models/loops/four-bar.toml",
+        "--q=0,0.5",
+        "--balanced",
+        "--poles=-1/Tc,-20,-20,-20",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let d: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let (code, out, _) = tiptoe(&[
+        "inspect",
+        "models/loops/four-bar.toml",
+        "--q=0,0.5",
+        "--balanced",
+        "--json",
+    ]);
+    assert_eq!(code, 0);
+    let i: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(
+        i["com"][0].as_f64().unwrap().abs() < 1e-12,
+        "--balanced puts the CoM above the support"
+    );
+    let text = d.to_string();
+    let tc = i["Tc"].as_f64().unwrap();
+    assert!(
+        text.contains(&format!("{tc}")),
+        "the design is made at inspect's Tc {tc}: {text:.400}"
+    );
+}
+
+#[test]
+fn a_loop_model_with_a_wrong_state_or_in_a_tree_only_command_gets_a_clear_error() {
+    let (code, _, err) = tiptoe(&["inspect", "models/loops/four-bar.toml", "--q=0,0.1,0.2,0.3"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("2 independent coordinates (leg, crank)"),
+        "{err}"
+    );
+    let (code, _, err) = tiptoe(&["inspect", "models/loops/four-bar.toml", "--q=0,-1.2"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("out of reach") && err.contains("coupler to rocker"),
+        "{err}"
+    );
+    // a scenario whose robot has loops: the simulator takes trees only, and says so
+    let dir = temp_dir("loop-scenario");
+    let text = std::fs::read_to_string(root().join("scenarios/fig05-tracking.toml"))
+        .unwrap()
+        .replace(
+            "model = \"../models/flywheel.toml\"",
+            &format!(
+                "model = {:?}",
+                root()
+                    .join("models/loops/parallelogram.toml")
+                    .display()
+                    .to_string()
+            ),
+        );
+    let scenario = dir.join("loops.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let (code, _, err) = tiptoe(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("kinematic loops") && err.contains("trees only"),
+        "{err}"
+    );
+    assert!(!dir.join("out").join("trajectory.csv").exists());
+}

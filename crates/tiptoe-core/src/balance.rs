@@ -14,6 +14,7 @@
 use crate::error::{Error, Result, Unbalanceable};
 use crate::kinematics::support_point;
 use crate::model::Model;
+use crate::spatial::{Force, Motion};
 use crate::workspace::Workspace;
 use serde::Serialize;
 
@@ -36,12 +37,17 @@ pub const W_RANGE: (f64, f64) = (1e-6, 1e6);
 impl BalanceMotion {
     /// A balance motion over q2..qn. `W` must have n-1 finite entries, not all zero.
     pub fn new(model: &Model, W: &[f64]) -> Result<BalanceMotion> {
-        let n = model.dof();
+        BalanceMotion::over(model.dof(), &model.source, &model.name, W)
+    }
+
+    /// A balance motion over y2..yn of a robot of n coordinates (a tree's joints, or a loop model's
+    /// independent coordinates); `source` and `name` name the model in errors.
+    pub(crate) fn over(n: usize, source: &str, name: &str, W: &[f64]) -> Result<BalanceMotion> {
         if n < 2 {
             return Err(Error::Unbalanceable {
                 cause: Unbalanceable::NoActuatedJoint {
-                    source: model.source.to_string(),
-                    model: model.name.clone(),
+                    source: source.to_string(),
+                    model: name.to_string(),
                 },
             });
         }
@@ -242,12 +248,36 @@ impl Balance {
         crate::sizes::motion("Balance::update", model, motion)?;
         crate::sizes::balance("Balance::update", motion, self)?;
         crate::sizes::joint_slice("Balance::update", "qd", model, qd.len())?;
-        // rows 0 and 1 of H, as the CRBA computes them (crba.rs): H_rj = s_rᵀ F_j
-        let (S, F) = (&ws.S, &ws.F);
-        let H = |r: usize, j: usize| S[r].dot(F[j]);
         let n = model.dof();
-        let g = model.gravity;
-        let (m, cx, cy) = mass_and_com(model, ws);
+        let mc = mass_and_com(model, ws);
+        self.fill(
+            model.gravity,
+            mc,
+            ws.S[0],
+            ws.S[1],
+            &ws.F[..n + 1],
+            qd,
+            motion,
+        )
+    }
+
+    /// [`Balance::update`] from rows 0 and 1 of H as `H_rj = s_rᵀ F_j` (j = 0..=n, F's index 0 is joint
+    /// 0), the mass and CoM (m, c_x, c_y) and the velocities `qd` (n entries): a tree's (`ws.F`), or a
+    /// loop model's in its independent coordinates ([`Balance::update_loops`]).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn fill(
+        &mut self,
+        g: f64,
+        (m, cx, cy): (f64, f64, f64),
+        s0: Motion,
+        s1: Motion,
+        F: &[Force],
+        qd: &[f64],
+        motion: &BalanceMotion,
+    ) -> Result<()> {
+        let n = F.len() - 1;
+        let H = |r: usize, j: usize| if r == 0 { s0.dot(F[j]) } else { s1.dot(F[j]) };
         self.m = m;
         self.g = g;
         self.cx = cx;
@@ -256,12 +286,12 @@ impl Balance {
         // H_1· W (each sum in the order of j, as separate passes would add them)
         let (mut L, mut p0) = (0.0, 0.0);
         let (mut H02, mut H12) = (0.0, 0.0);
-        let (S, F, qd, W) = (&S[..n + 1], &F[..n + 1], &qd[..n], &motion.W[..n - 1]);
-        let (h01, h11) = (S[0].dot(F[1]), S[1].dot(F[1]));
+        let (qd, W) = (&qd[..n], &motion.W[..n - 1]);
+        let (h01, h11) = (s0.dot(F[1]), s1.dot(F[1]));
         L += h11 * qd[0];
         p0 += h01 * qd[0];
         for j in 2..=n {
-            let (h0, h1) = (S[0].dot(F[j]), S[1].dot(F[j]));
+            let (h0, h1) = (s0.dot(F[j]), s1.dot(F[j]));
             L += h1 * qd[j - 1];
             p0 += h0 * qd[j - 1];
             H02 += h0 * W[j - 2];
@@ -288,7 +318,7 @@ impl Balance {
             *e = *h13 * H01 - H11 * *h03;
         }
         self.Gv = Gv;
-        self.angular_velocity_gain = self.angular_gain(ws, motion);
+        self.angular_velocity_gain = self.angular_gain(F, motion);
         let scale = (H12 * self.H01).abs() + (self.H11 * H02).abs();
         // NaN (from a NaN state) counts as zero too
         if D.is_nan() || scale.is_nan() || D.abs() <= D_ZERO * scale {
@@ -322,14 +352,14 @@ impl Balance {
         Ok(())
     }
 
-    fn angular_gain(&self, ws: &Workspace, motion: &BalanceMotion) -> f64 {
+    fn angular_gain(&self, F: &[Force], motion: &BalanceMotion) -> f64 {
         // impulse on y2 with joint 0 and y3 held: row 1 of Eq 22 gives Δq̇1 = -H12/H11 per unit Δẏ2.
         let dq1 = -self.H12 / self.H11;
-        let mut px = ws.F[1].0[1] * dq1;
-        let mut py = ws.F[1].0[2] * dq1;
+        let mut px = F[1].0[1] * dq1;
+        let mut py = F[1].0[2] * dq1;
         for (k, w) in motion.W.iter().enumerate() {
-            px += ws.F[k + 2].0[1] * w;
-            py += ws.F[k + 2].0[2] * w;
+            px += F[k + 2].0[1] * w;
+            py += F[k + 2].0[2] * w;
         }
         // ċ = p/m, and the angular velocity of c about the support point is (c_x ċ_y - c_y ċ_x)/|c|²:
         // one division (of a chain of three in a tick's balance model)
@@ -340,7 +370,7 @@ impl Balance {
 
 /// The robot's mass m (kg) and its CoM relative to the support point, c_x and c_y (m), from the
 /// composite inertias in `ws` (after `composite_forces`, or any pass that computes them).
-fn mass_and_com(model: &Model, ws: &Workspace) -> (f64, f64, f64) {
+pub(crate) fn mass_and_com(model: &Model, ws: &Workspace) -> (f64, f64, f64) {
     let m = ws.IC[0].m;
     let sp = support_point(model);
     (m, ws.IC[0].h[0] / m - sp[0], ws.IC[0].h[1] / m - sp[1])

@@ -72,13 +72,25 @@ impl DesignReport {
         req: &DesignRequest,
     ) -> Result<DesignReport> {
         let b = Balance::at(model, &mut Workspace::new(model), motion, q, qd)?;
+        DesignReport::from_balance(&model.name, q, b, y2_unit(model, motion), req)
+    }
+
+    /// The design `req` for the balance model `b` of the robot `name` at configuration `q`, with
+    /// `unit` the unit of y2 (`"rad"` or `"m"`): [`DesignReport::new`] once the balance model exists,
+    /// for a tree or a loop model ([`crate::LoopModel`]).
+    pub fn from_balance(
+        name: &str,
+        q: &[f64],
+        b: Balance,
+        unit: &'static str,
+        req: &DesignRequest,
+    ) -> Result<DesignReport> {
         let (poles, zeros) = (&req.poles, &req.zeros);
         let design = if req.filtered {
             Design::new(poles, zeros, &LinearPlant::with_Tc(b.Y1, b.Y2, b.Tc))?
         } else {
             Design::new_unfiltered(poles, zeros, &LinearPlant::with_Tc(b.Y1, b.Y2, b.Tc))?
         };
-        let unit = y2_unit(model, motion);
         let plant = StateSpace::balance_plant(b.Y1, b.Y2, unit);
         let closed_loop = StateSpace::closed_loop(&design.gains, b.Y1, b.Y2, unit);
         let chosen = if design.filtered {
@@ -93,7 +105,7 @@ impl DesignReport {
         )?;
         let step_info = StepInfo::of_transfer_function(chosen)?;
         Ok(DesignReport {
-            model: model.name.clone(),
+            model: name.to_string(),
             q: q.to_vec(),
             design,
             motion: req.motion_gains,

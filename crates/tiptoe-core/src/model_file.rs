@@ -18,6 +18,10 @@
 //!
 //! Every key is checked by hand (rather than by a serde derive) so that each error names the file, the body
 //! and the field, and suggests the key that was probably meant.
+//!
+//! A file with `[[loop]]` joints (and `passive = true` bodies) describes a mechanism with kinematic loops,
+//! which [`crate::LoopModel`] reads (its module, [`crate::loops`], parses the loop tables); this reader
+//! refuses it with a message that says so.
 
 use crate::error::{Error, Result};
 use crate::model::{BodySpec, Joint, Model};
@@ -32,20 +36,8 @@ const BODY_KEYS: &[&str] = &[
 impl Model {
     /// Read a model file (`.json` is read as JSON, anything else as TOML).
     pub fn from_file(path: impl AsRef<Path>) -> Result<Model> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
-        let source = path.display().to_string();
-        if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
-        {
-            Model::from_json_str(&text, &source)
-        } else {
-            Model::from_toml_str(&text, &source)
-        }
+        let (value, source) = read_value(path.as_ref())?;
+        from_value(&value, &source)
     }
 
     /// The model as a model file (TOML) that reads back to the same model.
@@ -65,31 +57,59 @@ impl Model {
 
     /// Parse a TOML model; `source` names it in errors.
     pub fn from_toml_str(text: &str, source: &str) -> Result<Model> {
-        let value: toml::Value = toml::from_str(text).map_err(|e| Error::Syntax {
-            source_name: source.to_string(),
-            location: String::new(),
-            reason: format!("not valid TOML: {}", e.to_string().trim_end()),
-        })?;
-        // checked before the conversion, which brings in the marker of non-finite numbers
-        if let Some(s) = find_nul_toml(&value) {
-            return Err(nul_error(&s, source));
-        }
-        from_value(&toml_to_json(value), source)
+        from_value(&toml_value(text, source)?, source)
     }
 
     /// Parse a JSON model; `source` names it in errors. A key given twice in one object is an
     /// error (JSON parsers differ on which one wins; TOML forbids it).
     pub fn from_json_str(text: &str, source: &str) -> Result<Model> {
-        let json: Strict = serde_json::from_str(text).map_err(|e| Error::Syntax {
-            source_name: source.to_string(),
-            location: String::new(),
-            reason: format!("not valid JSON: {e}"),
-        })?;
-        if let Some(s) = find_nul(&json.0) {
-            return Err(nul_error(&s, source));
-        }
-        from_value(&json.0, source)
+        from_value(&json_value(text, source)?, source)
     }
+}
+
+/// A model file's text as a JSON value (`.json` read as JSON, anything else as TOML), and its name.
+pub(crate) fn read_value(path: &Path) -> Result<(Value, String)> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    let source = path.display().to_string();
+    let value = if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    {
+        json_value(&text, &source)?
+    } else {
+        toml_value(&text, &source)?
+    };
+    Ok((value, source))
+}
+
+/// TOML text as a JSON value, with TOML's non-finite numbers marked ([`toml_to_json`]).
+pub(crate) fn toml_value(text: &str, source: &str) -> Result<Value> {
+    let value: toml::Value = toml::from_str(text).map_err(|e| Error::Syntax {
+        source_name: source.to_string(),
+        location: String::new(),
+        reason: format!("not valid TOML: {}", e.to_string().trim_end()),
+    })?;
+    // checked before the conversion, which brings in the marker of non-finite numbers
+    if let Some(s) = find_nul_toml(&value) {
+        return Err(nul_error(&s, source));
+    }
+    Ok(toml_to_json(value))
+}
+
+/// JSON text as a value, every key of an object given once.
+pub(crate) fn json_value(text: &str, source: &str) -> Result<Value> {
+    let json: Strict = serde_json::from_str(text).map_err(|e| Error::Syntax {
+        source_name: source.to_string(),
+        location: String::new(),
+        reason: format!("not valid JSON: {e}"),
+    })?;
+    if let Some(s) = find_nul(&json.0) {
+        return Err(nul_error(&s, source));
+    }
+    Ok(json.0)
 }
 
 /// A JSON value read with every key of an object checked to be given once.
@@ -239,7 +259,7 @@ fn distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-fn unknown_key(key: &str, allowed: &[&str]) -> String {
+pub(crate) fn unknown_key(key: &str, allowed: &[&str]) -> String {
     let best = allowed.iter().min_by_key(|k| distance(key, k));
     match best {
         Some(b) if distance(key, b) <= 2 => format!("unknown key `{key}` (did you mean `{b}`?)"),
@@ -247,7 +267,13 @@ fn unknown_key(key: &str, allowed: &[&str]) -> String {
     }
 }
 
-fn from_value(v: &Value, source: &str) -> Result<Model> {
+/// What a tree's reader says of a file with [[loop]] joints.
+const LOOPS_NEED_LOOP_MODEL: &str = "this file describes a mechanism with kinematic loops ([[loop]]); \
+     `tiptoe inspect` and `tiptoe design` read it (tiptoe_core::LoopModel), while the simulator, the \
+     controllers and the animations take kinematic trees only";
+
+/// The tree of a model file's value (no `loop` key, no `passive` body key).
+pub(crate) fn from_value(v: &Value, source: &str) -> Result<Model> {
     let syntax = |location: String, reason: String| Error::Syntax {
         source_name: source.to_string(),
         location,
@@ -257,6 +283,9 @@ fn from_value(v: &Value, source: &str) -> Result<Model> {
         .as_object()
         .ok_or_else(|| syntax(String::new(), "the model must be a table of keys".into()))?;
     for k in top.keys() {
+        if k == "loop" {
+            return Err(syntax(String::new(), LOOPS_NEED_LOOP_MODEL.into()));
+        }
         if !TOP_KEYS.contains(&k.as_str()) {
             return Err(syntax(String::new(), unknown_key(k, TOP_KEYS)));
         }
@@ -307,7 +336,7 @@ fn from_value(v: &Value, source: &str) -> Result<Model> {
 
 /// A number, accepting TOML integers; NaN and infinities are caught later by `Model::new` (TOML can spell
 /// them), JSON cannot produce them.
-fn number(v: &Value) -> Option<f64> {
+pub(crate) fn number(v: &Value) -> Option<f64> {
     match v {
         Value::String(s) => s.strip_prefix(NON_FINITE).and_then(|x| x.parse().ok()),
         _ => v.as_f64(),
@@ -330,6 +359,14 @@ fn body_spec(v: &Value, index: usize, source: &str) -> Result<BodySpec> {
     };
     let obj = obj.ok_or_else(|| bad("", "each body must be a table".into()))?;
     for k in obj.keys() {
+        if k == "passive" {
+            return Err(bad(
+                k,
+                "only a mechanism with [[loop]] joints has passive joints besides joint 1 (the \
+                 support, passive already)"
+                    .into(),
+            ));
+        }
         if !BODY_KEYS.contains(&k.as_str()) {
             return Err(bad(k, unknown_key(k, BODY_KEYS)));
         }

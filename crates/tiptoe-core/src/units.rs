@@ -25,6 +25,12 @@ pub fn y2_unit(model: &Model, motion: &BalanceMotion) -> &'static str {
     joint_unit(model.joint[motion.pivot + 2])
 }
 
+/// The unit of a loop model's balance coordinate y2: that of the independent joint its motion's
+/// pivot is.
+pub fn loop_y2_unit(lm: &crate::LoopModel, motion: &BalanceMotion) -> &'static str {
+    joint_unit(lm.tree.joint[lm.independent[motion.pivot + 1]])
+}
+
 /// The units of the balance model and of the controller's gains for a balance coordinate with
 /// unit `y` (`"rad"` or `"m"`): each field is the unit of the quantity of the same name.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

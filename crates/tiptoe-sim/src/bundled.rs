@@ -147,6 +147,24 @@ pub fn load_model(path: &Path) -> tiptoe_core::Result<Model> {
     }
 }
 
+/// A model file with `[[loop]]` joints (on disk, or bundled) read as a [`tiptoe_core::LoopModel`];
+/// `None` for any other file, a tree's or one that cannot be read ([`load_model`] says why).
+pub fn load_loop_model(path: &Path) -> Option<tiptoe_core::Result<tiptoe_core::LoopModel>> {
+    let text = read_to_string(path).ok()?;
+    let json = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    if !tiptoe_core::LoopModel::text_has_loops(&text, json) {
+        return None;
+    }
+    let source = path.display().to_string();
+    Some(if json {
+        tiptoe_core::LoopModel::from_json_str(&text, &source)
+    } else {
+        tiptoe_core::LoopModel::from_toml_str(&text, &source)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

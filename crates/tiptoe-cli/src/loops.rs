@@ -1,0 +1,333 @@
+//! `tiptoe inspect` and `tiptoe design` on a mechanism with kinematic loops
+//! ([`tiptoe_core::LoopModel`]): the state is given in the independent coordinates y1..ym (joint 1
+//! and the actuated joints), and the loops are closed from the assembled q = 0.
+#![allow(non_snake_case)]
+
+use crate::StateArgs;
+use anyhow::{bail, Context, Result};
+use serde_json::json;
+use std::path::Path;
+use std::process::ExitCode;
+use tiptoe_core::fmt::{g, list};
+use tiptoe_core::units::{loop_y2_unit, BalanceUnits};
+use tiptoe_core::{balanced_q1, Balance, BalanceMotion, LoopModel, LoopWorkspace};
+
+/// A loop model closed at the command line's state.
+pub struct Resolved {
+    pub lm: LoopModel,
+    pub lws: LoopWorkspace,
+    pub y: Vec<f64>,
+    pub yd: Vec<f64>,
+    pub motion: BalanceMotion,
+    pub balanced_q1: Option<f64>,
+}
+
+pub fn resolve(lm: LoopModel, s: &StateArgs) -> Result<Resolved> {
+    let m = lm.dof();
+    let names = lm.independent_names().join(", ");
+    let mut y = s.q.clone().unwrap_or_else(|| vec![0.0; m]);
+    let yd = s.qd.clone().unwrap_or_else(|| vec![0.0; m]);
+    for (flag, v) in [("--q", &y), ("--qd", &yd)] {
+        if v.len() != m {
+            bail!(
+                "{flag}: {} values given; {} has kinematic loops, and its state is given in its {m} \
+                 independent coordinates ({names}), the joints the loops do not move",
+                v.len(),
+                lm.tree.source
+            );
+        }
+    }
+    let motion = match &s.y2 {
+        Some(w) => lm.balance_motion(w)?,
+        None => {
+            let mut w = vec![0.0; m - 1];
+            w[0] = 1.0;
+            lm.balance_motion(&w)?
+        }
+    };
+    let mut lws = LoopWorkspace::new(&lm);
+    let mut bq1 = None;
+    if s.balanced {
+        // turning the whole robot about the support moves no loop: close at q1 = 0, then turn
+        let mut y0 = y.clone();
+        y0[0] = 0.0;
+        lm.assemble(&mut lws, &y0, &vec![0.0; m])?;
+        let q1 = balanced_q1(&lm.tree, &mut lws.tree, &lws.q)?;
+        y[0] = q1;
+        bq1 = Some(q1);
+    }
+    lm.assemble(&mut lws, &y, &yd)?;
+    Ok(Resolved {
+        lm,
+        lws,
+        y,
+        yd,
+        motion,
+        balanced_q1: bq1,
+    })
+}
+
+/// The balance model at the resolved state (an error, with the fields filled as far as they are
+/// defined, where it does not exist).
+pub fn balance(r: &Resolved) -> (Balance, tiptoe_core::Result<()>) {
+    let mut b = Balance::new(r.motion.n3());
+    let status = b.update_loops(&r.lm, &r.lws, &r.motion, &r.yd);
+    (b, status)
+}
+
+/// A matrix's rows (nalgebra stores by column).
+macro_rules! rows {
+    ($m:expr) => {
+        (0..$m.nrows())
+            .map(|i| (0..$m.ncols()).map(|j| $m[(i, j)]).collect::<Vec<f64>>())
+            .collect::<Vec<_>>()
+    };
+}
+
+fn num(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+pub fn inspect(path: &Path, lm: LoopModel, s: &StateArgs, as_json: bool) -> Result<ExitCode> {
+    let r = resolve(lm, s)?;
+    let (lm, lws) = (&r.lm, &r.lws);
+    let sum = lm.summary(lws);
+    let (b, status) = balance(&r);
+    let where_ = path.display().to_string();
+    crate::finite::check(
+        &where_,
+        &[
+            ("H", lws.H.as_slice()),
+            ("C", lws.C.as_slice()),
+            ("G", lws.G.as_slice()),
+            ("g", lws.g.as_slice()),
+            ("the CoM", &sum.com),
+            ("L", &[b.L]),
+        ],
+    )?;
+    let units = BalanceUnits::new(loop_y2_unit(lm, &r.motion));
+    let dependent: Vec<&str> = lm
+        .dependent
+        .iter()
+        .map(|&j| lm.tree.names[j].as_str())
+        .collect();
+    if as_json {
+        let mut out = json!({
+            "model": lm.tree.name,
+            "loops": lm.loops.iter().map(|l| l.name.clone()).collect::<Vec<_>>(),
+            "independent": lm.independent, "dependent": lm.dependent,
+            "y": r.y, "yd": r.yd, "q": lws.q, "qd": lws.qd,
+            "H": rows!(lws.H), "C": lws.C.as_slice(),
+            "G": rows!(lws.G), "g": lws.g.as_slice(),
+            "mass": sum.mass, "com": sum.com, "com_velocity": sum.com_velocity,
+            "L": b.L, "Ld": b.Ld, "Ldd": b.Ldd,
+            "kinetic_energy": sum.kinetic_energy, "potential_energy": sum.potential_energy,
+            "y2": r.motion.W, "y3_coordinates": r.motion.y3_joints,
+            "D": num(b.D), "Y1": num(b.Y1), "Y2": num(b.Y2),
+            "Y3": b.Y3.iter().map(|&x| num(x)).collect::<Vec<_>>(),
+            "Tc": num(b.Tc), "Gv": num(b.Gv),
+            "angular_velocity_gain": num(b.angular_velocity_gain),
+            "units": serde_json::to_value(&units)?,
+            "columns": columns(),
+        });
+        if let Some(q1) = r.balanced_q1 {
+            out["balanced_q1"] = json!(q1);
+        }
+        if let Err(e) = &status {
+            out["error"] = json!(e.to_string());
+        }
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "{} ({}): {} tree joints and {} loop joint(s) [{}]",
+            lm.tree.name,
+            path.display(),
+            lm.tree.dof(),
+            lm.loops.len(),
+            lm.loops
+                .iter()
+                .map(|l| l.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        println!(
+            "independent coordinates y1..y{} = joints {:?} ({}); moved by the loops: joints {:?} ({})",
+            lm.dof(),
+            lm.independent,
+            lm.independent_names().join(", "),
+            lm.dependent,
+            dependent.join(", ")
+        );
+        if let Some(q1) = r.balanced_q1 {
+            println!(
+                "--balanced: y1 = q1 = {} rad puts the CoM above the support",
+                g(q1)
+            );
+        }
+        println!("y  = {}", list(&r.y));
+        println!("ẏ  = {}", list(&r.yd));
+        println!("tree joints, loops closed: q = {}", list(&lws.q));
+        println!("                      q̇ = G ẏ = {}", list(&lws.qd));
+        println!(
+            "mass m = {} kg, CoM (c_x, c_y) = ({}, {}) m from the support point",
+            g(sum.mass),
+            g(sum.com[0]),
+            g(sum.com[1])
+        );
+        println!(
+            "L = {} kg m²/s, L̇ = -m g c_x = {} N m, L̈ = {} N m/s",
+            g(b.L),
+            g(b.Ld),
+            g(b.Ldd)
+        );
+        println!(
+            "kinetic energy {} J, potential energy {} J",
+            g(sum.kinetic_energy),
+            g(sum.potential_energy)
+        );
+        println!("H = Gᵀ H_tree G over y1..y{}:", lm.dof());
+        for row in rows!(lws.H) {
+            println!("  {}", list(&row));
+        }
+        println!("C = Gᵀ (C_tree + H_tree g) = {}", list(lws.C.as_slice()));
+        println!("G (q̇ = G ẏ), rows q1..q{}:", lm.tree.dof());
+        for row in rows!(lws.G) {
+            println!("  {}", list(&row));
+        }
+        println!("g (q̈ = G ÿ + g) = {}", list(lws.g.as_slice()));
+        println!(
+            "balance motion W over y2..y{} = {} (y3 = coordinates {:?})",
+            lm.dof(),
+            list(&r.motion.W),
+            r.motion.y3_joints
+        );
+        println!("D  = {}   (Eq 13)", g(b.D));
+        match &status {
+            Ok(()) => {
+                println!(
+                    "Y1 = {} {}   Y2 = {} {}   (Eq 12)",
+                    g(b.Y1),
+                    units.Y1,
+                    g(b.Y2),
+                    units.Y2
+                );
+                if !b.Y3.is_empty() {
+                    println!("Y3 = {}   (Eq 46)", list(&b.Y3));
+                }
+                println!("Tc = {} s   (Eq 17)", g(b.Tc));
+                println!("Gv = {} {}   (Eq 24)", g(b.Gv), units.Gv);
+                println!(
+                    "angular velocity gain = {}   (§5.5)",
+                    g(b.angular_velocity_gain)
+                );
+            }
+            Err(e) => println!("{e}"),
+        }
+    }
+    Ok(if status.is_ok() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// The balance model that `tiptoe design` designs for, with the robot's name, y and y2's unit.
+pub fn design_balance(
+    path: &Path,
+    lm: LoopModel,
+    s: &StateArgs,
+) -> Result<(String, Vec<f64>, Balance, &'static str)> {
+    let r = resolve(lm, s)?;
+    let (b, status) = balance(&r);
+    status.with_context(|| format!("{} at y = {:?}", path.display(), r.y))?;
+    let unit = loop_y2_unit(&r.lm, &r.motion);
+    Ok((r.lm.tree.name.clone(), r.y, b, unit))
+}
+
+/// Name, unit and meaning of every key of `inspect --json` on a loop model.
+fn columns() -> serde_json::Value {
+    let c = |name: &str, unit: &str, meaning: &str| json!({"name": name, "unit": unit, "meaning": meaning});
+    json!([
+        c("model", "", "the robot's name"),
+        c("loops", "", "the loop joints' names"),
+        c(
+            "independent",
+            "",
+            "tree joint numbers of the independent coordinates y1..ym"
+        ),
+        c(
+            "dependent",
+            "",
+            "tree joint numbers of the joints the loops move"
+        ),
+        c(
+            "y",
+            "rad or m per coordinate",
+            "independent coordinates y1..ym"
+        ),
+        c("yd", "rad/s or m/s per coordinate", "their velocities"),
+        c(
+            "q",
+            "rad or m per joint",
+            "the tree's joint positions with the loops closed"
+        ),
+        c(
+            "qd",
+            "rad/s or m/s per joint",
+            "the tree's joint velocities G ẏ"
+        ),
+        c(
+            "H",
+            "kg·m², kg·m or kg",
+            "loop-closed inertia matrix Gᵀ H G over y1..ym"
+        ),
+        c("C", "N·m or N", "loop-closed bias Gᵀ (C + H g) over y1..ym"),
+        c("G", "", "q̇ = G ẏ, rows q1..qn, columns y1..ym"),
+        c("g", "rad/s² or m/s² per joint", "q̈ = G ÿ + g"),
+        c("mass", "kg", "total mass m"),
+        c(
+            "com",
+            "m",
+            "centre of mass (cx, cy) relative to the support point"
+        ),
+        c("com_velocity", "m/s", "velocity of the centre of mass"),
+        c(
+            "L",
+            "N·m·s",
+            "angular momentum about the support point (Eq 4)"
+        ),
+        c("Ld", "N·m", "L̇ = -m g cx (Eq 5)"),
+        c("Ldd", "N·m/s", "L̈"),
+        c("kinetic_energy", "J", "kinetic energy"),
+        c("potential_energy", "J", "potential energy"),
+        c(
+            "y2",
+            "per coordinate: [y_k]/[y2]",
+            "the balance motion W over y2..ym"
+        ),
+        c(
+            "y3_coordinates",
+            "",
+            "numbers of the y3 coordinates among y2..ym"
+        ),
+        c("D", "", "Eq 13"),
+        c("Y1", "see units", "plant gain (Eq 12)"),
+        c("Y2", "see units", "plant gain (Eq 12)"),
+        c("Y3", "[y2]/[y3] per y3", "the y3 disturbance gains (Eq 46)"),
+        c("Tc", "s", "toppling time constant (Eq 17)"),
+        c("Gv", "see units", "linear velocity gain (Eq 24)"),
+        c("angular_velocity_gain", "rad/[y2]", "§5.5"),
+        c("balanced_q1", "rad", "y1 chosen by --balanced"),
+        c("units", "", "the units of this balance model"),
+        c(
+            "error",
+            "",
+            "why the balance model is undefined, when it is"
+        ),
+        c("columns", "", "this description"),
+    ])
+}
