@@ -10,7 +10,7 @@ use std::path::Path;
 use std::process::ExitCode;
 use tiptoe_core::fmt::{g, list};
 use tiptoe_core::units::{loop_y2_unit, BalanceUnits};
-use tiptoe_core::{balanced_q1, Balance, BalanceMotion, LoopModel, LoopWorkspace};
+use tiptoe_core::{Balance, BalanceMotion, LoopModel, LoopWorkspace};
 
 /// A loop model closed at the command line's state.
 pub struct Resolved {
@@ -48,11 +48,7 @@ pub fn resolve(lm: LoopModel, s: &StateArgs) -> Result<Resolved> {
     let mut lws = LoopWorkspace::new(&lm);
     let mut bq1 = None;
     if s.balanced {
-        // turning the whole robot about the support moves no loop: close at q1 = 0, then turn
-        let mut y0 = y.clone();
-        y0[0] = 0.0;
-        lm.assemble(&mut lws, &y0, &vec![0.0; m])?;
-        let q1 = balanced_q1(&lm.tree, &mut lws.tree, &lws.q)?;
+        let q1 = lm.balanced_y1(&mut lws, &y)?;
         y[0] = q1;
         bq1 = Some(q1);
     }

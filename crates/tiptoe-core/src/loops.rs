@@ -302,6 +302,19 @@ impl LoopModel {
         self.fill(lws, yd)
     }
 
+    /// The y1 (= q1) that puts the CoM straight above the support point for the given y2..ym (`y[0]`
+    /// is ignored): turning the whole robot about the support moves no loop, so the loops are closed
+    /// at y1 = 0 ([`LoopModel::assemble`], which leaves that closure in `lws`) and the tree's
+    /// [`balanced_q1`](crate::balanced_q1) is taken there.
+    pub fn balanced_y1(&self, lws: &mut LoopWorkspace, y: &[f64]) -> Result<f64> {
+        let mut y0 = y.to_vec();
+        if let Some(first) = y0.first_mut() {
+            *first = 0.0;
+        }
+        self.assemble(lws, &y0, &vec![0.0; y0.len()])?;
+        crate::balance::balanced_q1(&self.tree, &mut lws.tree, &lws.q)
+    }
+
     /// The tree's mass, CoM, momenta and energies at the state of the last [`LoopModel::at`].
     pub fn summary(&self, lws: &LoopWorkspace) -> Summary {
         summary(&self.tree, &lws.tree)

@@ -21,11 +21,12 @@ use tiptoe_core::controllers::featherstone::{
 };
 use tiptoe_core::design::{MotionGains, PoleSet, ZeroSet};
 use tiptoe_core::design_report::{DesignReport, DesignRequest};
-use tiptoe_core::units::{y2_unit, BalanceUnits};
+use tiptoe_core::units::{loop_y2_unit, y2_unit, BalanceUnits};
 use tiptoe_core::{
     balanced_q1, forward_dynamics, h_and_c, summary, Balance, BalanceMotion, Model, Workspace,
 };
 use tiptoe_core::{FilterKind, FilterSettings, Plan, PlanSpec, Sensed};
+use tiptoe_core::{LoopModel, LoopWorkspace};
 use tiptoe_sim::runner::{metrics_json, run_set};
 use tiptoe_sim::scenario::ScenarioSource;
 use tiptoe_sim::sweep::table::{typed_columns, Column};
@@ -265,6 +266,256 @@ impl PyModel {
         }
         Ok(d)
     }
+}
+
+/// A mechanism with kinematic loops (a model file with `[[loop]]` joints), immutable.
+#[pyclass(name = "LoopModel", module = "tiptoe", frozen)]
+#[derive(Clone)]
+struct PyLoopModel {
+    inner: LoopModel,
+}
+
+/// A loop model closed at a state given in its independent coordinates, as the CLI's `--q`, `--qd`,
+/// `--y2` and `--balanced` give it.
+struct LoopState {
+    lws: LoopWorkspace,
+    y: Vec<f64>,
+    yd: Vec<f64>,
+    motion: BalanceMotion,
+    balanced_q1: Option<f64>,
+}
+
+fn resolve_loop_state(
+    lm: &LoopModel,
+    y: Option<Vec<f64>>,
+    yd: Option<Vec<f64>>,
+    y2: Option<Vec<f64>>,
+    balanced: bool,
+) -> PyResult<LoopState> {
+    let m = lm.dof();
+    let mut y = y.unwrap_or_else(|| vec![0.0; m]);
+    let yd = yd.unwrap_or_else(|| vec![0.0; m]);
+    let w = y2.unwrap_or_else(|| {
+        let mut w = vec![0.0; m - 1];
+        w[0] = 1.0;
+        w
+    });
+    let motion = lm.balance_motion(&w).map_err(err)?;
+    let mut lws = LoopWorkspace::new(lm);
+    let mut bq1 = None;
+    if balanced {
+        if y.len() != m {
+            return Err(err(format!("y: has {} entries, expected {m}", y.len())));
+        }
+        let q1 = lm.balanced_y1(&mut lws, &y).map_err(err)?;
+        y[0] = q1;
+        bq1 = Some(q1);
+    }
+    lm.assemble(&mut lws, &y, &yd).map_err(err)?;
+    Ok(LoopState {
+        lws,
+        y,
+        yd,
+        motion,
+        balanced_q1: bq1,
+    })
+}
+
+/// A matrix's rows (nalgebra stores by column).
+macro_rules! rows {
+    ($m:expr) => {
+        (0..$m.nrows())
+            .map(|i| (0..$m.ncols()).map(|j| $m[(i, j)]).collect::<Vec<f64>>())
+            .collect::<Vec<_>>()
+    };
+}
+
+#[pymethods]
+impl PyLoopModel {
+    /// Read a model file with `[[loop]]` joints (TOML, or JSON with the same schema).
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<PyLoopModel> {
+        match tiptoe_sim::bundled::load_loop_model(&path) {
+            Some(r) => r.map(|inner| PyLoopModel { inner }).map_err(err),
+            // not a loop file: the tree's reader says what is wrong, or that it is a tree
+            None => match tiptoe_sim::bundled::load_model(&path) {
+                Err(e) => Err(err(e)),
+                Ok(_) => Err(err(format!(
+                    "{}: no [[loop]] joints: a mechanism without loops is a kinematic tree, which \
+                     tiptoe.Model reads",
+                    path.display()
+                ))),
+            },
+        }
+    }
+
+    /// Parse a TOML loop model; `source` names it in errors.
+    #[staticmethod]
+    #[pyo3(signature = (text, source = "<string>"))]
+    fn from_toml(text: &str, source: &str) -> PyResult<PyLoopModel> {
+        LoopModel::from_toml_str(text, source)
+            .map(|inner| PyLoopModel { inner })
+            .map_err(err)
+    }
+
+    /// The robot's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.tree.name.clone()
+    }
+
+    /// Number m of independent coordinates y1..ym (joint 1 and the motors).
+    #[getter]
+    fn dof(&self) -> usize {
+        self.inner.dof()
+    }
+
+    /// Tree joint numbers of the independent coordinates y1..ym.
+    #[getter]
+    fn independent(&self) -> Vec<usize> {
+        self.inner.independent.clone()
+    }
+
+    /// Tree joint numbers of the joints the loops move.
+    #[getter]
+    fn dependent(&self) -> Vec<usize> {
+        self.inner.dependent.clone()
+    }
+
+    /// The loop joints' names.
+    #[getter]
+    fn loops(&self) -> Vec<String> {
+        self.inner.loops.iter().map(|l| l.name.clone()).collect()
+    }
+
+    /// The model as a model file (TOML).
+    fn to_toml(&self) -> String {
+        self.inner.to_toml_string()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "LoopModel({:?}, {} tree joints, {} loop joint(s), independent {:?})",
+            self.inner.tree.name,
+            self.inner.tree.dof(),
+            self.inner.loops.len(),
+            self.inner.independent_names()
+        )
+    }
+
+    /// ÿ1..ÿm from H_y ÿ + C_y = τ_y for the motors' torques `tau` on y2..ym, as a numpy array. The
+    /// loops are closed from q = 0 at each call (walking there, as `inspect` does).
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        y: PyReadonlyArray1<'py, f64>,
+        yd: PyReadonlyArray1<'py, f64>,
+        tau: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let lm = &self.inner;
+        let mut lws = LoopWorkspace::new(lm);
+        lm.assemble(
+            &mut lws,
+            y.as_slice().map_err(err)?,
+            yd.as_slice().map_err(err)?,
+        )
+        .map_err(err)?;
+        let ydd = lm
+            .forward_dynamics(&lws, tau.as_slice().map_err(err)?)
+            .map_err(err)?;
+        Ok(PyArray1::from_slice(py, ydd.as_slice()))
+    }
+
+    /// The loop-closed equation of motion and the balance model at a state (as `tiptoe inspect
+    /// --json` on a loop model): y, yd, q, qd, H, C, G, g as numpy arrays, and the balance model.
+    #[pyo3(signature = (y = None, yd = None, y2 = None, balanced = false))]
+    fn inspect<'py>(
+        &self,
+        py: Python<'py>,
+        y: Option<Vec<f64>>,
+        yd: Option<Vec<f64>>,
+        y2: Option<Vec<f64>>,
+        balanced: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let lm = &self.inner;
+        let st = resolve_loop_state(lm, y, yd, y2, balanced)?;
+        let lws = &st.lws;
+        let sum = lm.summary(lws);
+        let mut b = Balance::new(st.motion.n3());
+        b.update_loops(lm, lws, &st.motion, &st.yd).map_err(err)?;
+        let d = PyDict::new(py);
+        d.set_item("model", &lm.tree.name)?;
+        d.set_item("independent", lm.independent.clone())?;
+        d.set_item("dependent", lm.dependent.clone())?;
+        d.set_item("y", PyArray1::from_vec(py, st.y.clone()))?;
+        d.set_item("yd", PyArray1::from_vec(py, st.yd.clone()))?;
+        d.set_item("q", PyArray1::from_vec(py, lws.q.clone()))?;
+        d.set_item("qd", PyArray1::from_vec(py, lws.qd.clone()))?;
+        d.set_item("H", PyArray2::from_vec2(py, &rows!(lws.H)).map_err(err)?)?;
+        d.set_item("C", PyArray1::from_slice(py, lws.C.as_slice()))?;
+        d.set_item("G", PyArray2::from_vec2(py, &rows!(lws.G)).map_err(err)?)?;
+        d.set_item("g", PyArray1::from_slice(py, lws.g.as_slice()))?;
+        d.set_item("mass", sum.mass)?;
+        d.set_item("com", sum.com.to_vec())?;
+        d.set_item("L", b.L)?;
+        d.set_item("Ld", b.Ld)?;
+        d.set_item("Ldd", b.Ldd)?;
+        d.set_item("D", b.D)?;
+        d.set_item("Y1", b.Y1)?;
+        d.set_item("Y2", b.Y2)?;
+        d.set_item("Y3", PyArray1::from_vec(py, b.Y3.clone()))?;
+        d.set_item("Tc", b.Tc)?;
+        d.set_item("Gv", b.Gv)?;
+        d.set_item("angular_velocity_gain", b.angular_velocity_gain)?;
+        d.set_item("y2", st.motion.W.clone())?;
+        d.set_item("y3_coordinates", st.motion.y3_joints.clone())?;
+        let units = BalanceUnits::new(loop_y2_unit(lm, &st.motion));
+        d.set_item(
+            "units",
+            to_py(py, &serde_json::to_value(&units).map_err(err)?)?,
+        )?;
+        if let Some(q1) = st.balanced_q1 {
+            d.set_item("balanced_q1", q1)?;
+        }
+        Ok(d)
+    }
+}
+
+/// The balance controller's design for a loop model at one configuration of its independent
+/// coordinates: `tiptoe design --json`'s object on a loop model file.
+#[pyfunction]
+#[pyo3(signature = (model, poles, zeros = "", y = None, yd = None, y2 = None, balanced = false, filtered = true, motion_poles = "-20,-20"))]
+#[allow(clippy::too_many_arguments)]
+fn design_loops<'py>(
+    py: Python<'py>,
+    model: &PyLoopModel,
+    poles: &str,
+    zeros: &str,
+    y: Option<Vec<f64>>,
+    yd: Option<Vec<f64>>,
+    y2: Option<Vec<f64>>,
+    balanced: bool,
+    filtered: bool,
+    motion_poles: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let lm = &model.inner;
+    let st = resolve_loop_state(lm, y, yd, y2, balanced)?;
+    let req = DesignRequest {
+        poles: PoleSet::parse(poles).map_err(err)?,
+        zeros: if zeros.trim().is_empty() {
+            ZeroSet::none()
+        } else {
+            ZeroSet::parse(zeros).map_err(err)?
+        },
+        motion_gains: MotionGains::parse(motion_poles).map_err(err)?,
+        filtered,
+    };
+    let mut b = Balance::new(st.motion.n3());
+    b.update_loops(lm, &st.lws, &st.motion, &st.yd)
+        .map_err(err)?;
+    let unit = loop_y2_unit(lm, &st.motion);
+    let rep = DesignReport::from_balance(&lm.tree.name, &st.y, b, unit, &req).map_err(err)?;
+    to_py(py, &rep.to_json())
 }
 
 /// The balance controller's design at one configuration: exactly `tiptoe design --json`'s object.
@@ -597,8 +848,10 @@ impl PyController {
 fn _tiptoe(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TiptoeError", m.py().get_type::<TiptoeError>())?;
     m.add_class::<PyModel>()?;
+    m.add_class::<PyLoopModel>()?;
     m.add_class::<PyController>()?;
     m.add_function(wrap_pyfunction!(design, m)?)?;
+    m.add_function(wrap_pyfunction!(design_loops, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

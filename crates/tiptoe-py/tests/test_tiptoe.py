@@ -344,3 +344,47 @@ def same_step_info_as_python_controls(ct, run):
             assert s["settling_max"] - s["from"] == pytest.approx(theirs["SettlingMax"], rel=1e-12, abs=1e-12)
             checked += 1
     return checked
+
+
+# ---------------------------------------------------------------------------------------------
+# Mechanisms with kinematic loops
+# ---------------------------------------------------------------------------------------------
+
+
+def test_a_loop_model_gives_the_clis_numbers_and_its_design(cli):
+    lm = tiptoe.LoopModel.from_file("models/loops/four-bar.toml")
+    assert (lm.dof, lm.independent, lm.dependent) == (2, [1, 2], [3, 4])
+    got = lm.inspect([0.0, 0.5], [0.1, -0.3], balanced=True)
+    want = cli_json(cli, "inspect", "models/loops/four-bar.toml", "--q=0,0.5", "--qd=0.1,-0.3", "--balanced", "--json")
+    for k in ("y", "q", "qd", "H", "C", "G", "g"):
+        assert np.array_equal(got[k], np.asarray(want[k], dtype=float)), k
+    for k in ("Y1", "Y2", "Tc", "Gv", "L", "D"):
+        assert got[k] == want[k], k
+    # the loop-closed forward dynamics inverts H_y ÿ + C_y = τ_y
+    tau = np.array([0.3])
+    ydd = lm.forward_dynamics(got["y"], got["yd"], tau)
+    assert np.allclose(got["H"] @ ydd + got["C"], np.array([0.0, 0.3]), atol=1e-12)
+    # the design is made at that balance model, through the same tiptoe.design as a tree's
+    d = tiptoe.design(lm, POLES, ZEROS, q=[0.0, 0.5], balanced=True)
+    assert d["Tc"] == got["Tc"]
+    # a triple pole moves by ~ε^(1/3) under rounding, so compare the characteristic polynomials
+    want_poly = np.poly([-1 / got["Tc"], -20, -20, -20])
+    assert np.allclose(np.poly(d["poles"]).real, want_poly, rtol=1e-9), d["poles"]
+    again = tiptoe.LoopModel.from_toml(lm.to_toml())
+    assert np.array_equal(again.inspect([0.0, 0.5])["H"], lm.inspect([0.0, 0.5])["H"])
+
+
+def test_loop_model_errors_are_python_exceptions_with_the_clis_message(cli):
+    with pytest.raises(tiptoe.TiptoeError, match="no \\[\\[loop\\]\\] joints") as e:
+        tiptoe.LoopModel.from_file("models/flywheel.toml")
+    with pytest.raises(tiptoe.TiptoeError, match="kinematic loops"):
+        tiptoe.load_model("models/loops/parallelogram.toml")
+    lm = tiptoe.LoopModel.from_file("models/loops/four-bar.toml")
+    with pytest.raises(tiptoe.TiptoeError, match="out of reach") as e:
+        lm.inspect([0.0, -1.2])
+    p = cli("inspect", "models/loops/four-bar.toml", "--q=0,-1.2", check=False)
+    assert p.returncode != 0 and str(e.value) in p.stderr
+    with pytest.raises(tiptoe.TiptoeError, match="entry 2 \\(crank\\) is NaN"):
+        lm.inspect([0.0, float("nan")])
+    with pytest.raises(ValueError, match="has 2 entries, expected 1"):
+        lm.forward_dynamics(np.zeros(2), np.zeros(2), np.zeros(2))

@@ -26,13 +26,15 @@ from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-from ._tiptoe import Controller, Model, TiptoeError, __version__
+from ._tiptoe import Controller, LoopModel, Model, TiptoeError, __version__
 from ._tiptoe import design as _design
+from ._tiptoe import design_loops as _design_loops
 from ._tiptoe import simulate as _simulate
 from ._tiptoe import sweep as _sweep
 
 __all__ = [
     "Controller",
+    "LoopModel",
     "Model",
     "Simulation",
     "SweepResult",
@@ -95,11 +97,19 @@ def design(
     the state-space matrices and transfer-function coefficients as numpy arrays.
 
     ``poles`` like ``"-1/Tc,-20,-20,-20"``; ``zeros`` like ``"-20,-20"`` (Eq 39); ``filtered``
-    chooses the loop with the acausal filter (Eq 40) or without (Eq 38).
+    chooses the loop with the acausal filter (Eq 40) or without (Eq 38). For a :class:`LoopModel`
+    (a mechanism with kinematic loops), ``q`` and ``qd`` are its independent coordinates y1..ym.
     """
-    d = _design(
-        _model(model), poles, zeros, _vec(q), _vec(qd), _vec(y2), balanced, filtered, motion_poles
-    )
+    if isinstance(model, LoopModel):
+        # a mechanism with kinematic loops: q and qd are its independent coordinates y1..ym
+        d = _design_loops(
+            model, poles, zeros, _vec(q), _vec(qd), _vec(y2), balanced, filtered, motion_poles
+        )
+    else:
+        d = _design(
+            _model(model), poles, zeros, _vec(q), _vec(qd), _vec(y2), balanced, filtered,
+            motion_poles,
+        )
     for ss in d["state_space"].values():
         for k in ("A", "B", "C", "D"):
             ss[k] = np.asarray(ss[k], dtype=float)

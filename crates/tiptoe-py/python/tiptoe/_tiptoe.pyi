@@ -50,6 +50,43 @@ class Model:
     ) -> dict[str, Any]:
         """H (n+1 × n+1), C (n+1), mass, com, L, Ld, Ldd, D, Y1, Y2, Y3, Tc (s), Gv, units, ..."""
 
+class LoopModel:
+    """A mechanism with kinematic loops (a model file with ``[[loop]]`` joints), immutable."""
+
+    @staticmethod
+    def from_file(path: Union[str, PathLike[str]]) -> LoopModel: ...
+    @staticmethod
+    def from_toml(text: str, source: str = "<string>") -> LoopModel: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def dof(self) -> int:
+        """Number m of independent coordinates y1..ym (joint 1, passive, and the motors)."""
+    @property
+    def independent(self) -> list[int]:
+        """Tree joint numbers of y1..ym."""
+    @property
+    def dependent(self) -> list[int]:
+        """Tree joint numbers of the joints the loops move."""
+    @property
+    def loops(self) -> list[str]: ...
+    def to_toml(self) -> str: ...
+    def forward_dynamics(
+        self,
+        y: npt.NDArray[np.float64],
+        yd: npt.NDArray[np.float64],
+        tau: npt.NDArray[np.float64],
+    ) -> npt.NDArray[np.float64]:
+        """ÿ1..ÿm from H_y ÿ + C_y = τ_y, τ = the motors' torques on y2..ym."""
+    def inspect(
+        self,
+        y: Optional[Sequence[float]] = None,
+        yd: Optional[Sequence[float]] = None,
+        y2: Optional[Sequence[float]] = None,
+        balanced: bool = False,
+    ) -> dict[str, Any]:
+        """y, yd, q, qd, H = Gᵀ H G, C, G, g, mass, com, L, Ld, Ldd, D, Y1, Y2, Y3, Tc (s), Gv, units, ..."""
+
 class Controller:
     """The paper's balance controller (Eqs 27, 39, 48, 49) for a robot loop written in Python."""
 
@@ -84,6 +121,17 @@ def design(
     zeros: str = "",
     q: Optional[Sequence[float]] = None,
     qd: Optional[Sequence[float]] = None,
+    y2: Optional[Sequence[float]] = None,
+    balanced: bool = False,
+    filtered: bool = True,
+    motion_poles: str = "-20,-20",
+) -> dict[str, Any]: ...
+def design_loops(
+    model: LoopModel,
+    poles: str,
+    zeros: str = "",
+    y: Optional[Sequence[float]] = None,
+    yd: Optional[Sequence[float]] = None,
     y2: Optional[Sequence[float]] = None,
     balanced: bool = False,
     filtered: bool = True,
