@@ -313,8 +313,7 @@ fn the_loop_balance_model_obeys_its_plant_equation_along_a_driven_motion() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut x: Vec<f64> = (0..m).map(|_| rng.random_range(-0.05..0.05)).collect();
         x.extend((0..m).map(|_| rng.random_range(-0.3..0.3)));
-        lm.assemble(&mut lws, &x[..m], &x[m..])
-            .unwrap();
+        lm.assemble(&mut lws, &x[..m], &x[m..]).unwrap();
         let tau: Vec<f64> = (0..m - 1).map(|_| rng.random_range(-0.5..0.5)).collect();
         let h = 1e-5;
         for step in 0..3 {
