@@ -168,23 +168,7 @@ pub fn inspect(path: &Path, lm: LoopModel, s: &StateArgs, as_json: bool) -> Resu
         println!("ẏ  = {}", list(&r.yd));
         println!("tree joints, loops closed: q = {}", list(&lws.q));
         println!("                      q̇ = G ẏ = {}", list(&lws.qd));
-        println!(
-            "mass m = {} kg, CoM (c_x, c_y) = ({}, {}) m from the support point",
-            g(sum.mass),
-            g(sum.com[0]),
-            g(sum.com[1])
-        );
-        println!(
-            "L = {} kg m²/s, L̇ = -m g c_x = {} N m, L̈ = {} N m/s",
-            g(b.L),
-            g(b.Ld),
-            g(b.Ldd)
-        );
-        println!(
-            "kinetic energy {} J, potential energy {} J",
-            g(sum.kinetic_energy),
-            g(sum.potential_energy)
-        );
+        crate::inspect::print_whole_robot(&sum, &b);
         println!("H = Gᵀ H_tree G over y1..y{}:", lm.dof());
         for row in rows!(lws.H) {
             println!("  {}", list(&row));
@@ -201,34 +185,9 @@ pub fn inspect(path: &Path, lm: LoopModel, s: &StateArgs, as_json: bool) -> Resu
             list(&r.motion.W),
             r.motion.y3_joints
         );
-        println!("D  = {}   (Eq 13)", g(b.D));
-        match &status {
-            Ok(()) => {
-                println!(
-                    "Y1 = {} {}   Y2 = {} {}   (Eq 12)",
-                    g(b.Y1),
-                    units.Y1,
-                    g(b.Y2),
-                    units.Y2
-                );
-                if !b.Y3.is_empty() {
-                    println!("Y3 = {}   (Eq 46)", list(&b.Y3));
-                }
-                println!("Tc = {} s   (Eq 17)", g(b.Tc));
-                println!("Gv = {} {}   (Eq 24)", g(b.Gv), units.Gv);
-                println!(
-                    "angular velocity gain = {}   (§5.5)",
-                    g(b.angular_velocity_gain)
-                );
-            }
-            Err(e) => println!("{e}"),
-        }
+        crate::inspect::print_balance(&b, &units, &status);
     }
-    Ok(if status.is_ok() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(crate::inspect::exit_code(&status))
 }
 
 /// The balance model that `tiptoe design` designs for, with the robot's name, y and y2's unit.

@@ -387,10 +387,8 @@ impl LoopModel {
             self.jacobian(lws);
             let Kz = self.columns(&lws.K, &self.dependent);
             let phi = self.residual(lws);
-            let dz = Kz
-                .svd(true, true)
-                .solve(&phi, 0.0)
-                .map_err(|e| self.state_error(y, e.to_string()))?;
+            // LU, not an iterative factorisation, so that no input can keep it from ending
+            let dz = Kz.lu().solve(&phi).ok_or_else(|| self.singular(y))?;
             if dz.iter().any(|v| !v.is_finite()) {
                 return Err(self.singular(y));
             }
@@ -479,7 +477,14 @@ impl LoopModel {
     }
 
     fn check_follow(&self, lws: &LoopWorkspace, at: &str) -> Result<()> {
-        let sv = self.columns(&lws.K, &self.dependent).singular_values();
+        let Kz = self.columns(&lws.K, &self.dependent);
+        if Kz.iter().any(|v| !v.is_finite()) {
+            return Err(Error::InvalidState {
+                what: format!("{}: loop closure at {at}", self.tree.source),
+                reason: "the loops' Jacobian is not finite".into(),
+            });
+        }
+        let sv = Kz.singular_values();
         let (lo, hi) = (sv.min(), sv.max());
         if lo <= SINGULAR_RATIO * hi || lo.is_nan() || hi.is_nan() {
             return Err(Error::InvalidState {

@@ -242,30 +242,51 @@ impl PyModel {
         d.set_item("qd", PyArray1::from_vec(py, st.qd.clone()))?;
         d.set_item("H", PyArray2::from_vec2(py, &H).map_err(err)?)?;
         d.set_item("C", PyArray1::from_vec(py, ws.C.iter().copied().collect()))?;
-        d.set_item("mass", sum.mass)?;
-        d.set_item("com", sum.com.to_vec())?;
-        d.set_item("L", b.L)?;
-        d.set_item("Ld", b.Ld)?;
-        d.set_item("Ldd", b.Ldd)?;
-        d.set_item("D", b.D)?;
-        d.set_item("Y1", b.Y1)?;
-        d.set_item("Y2", b.Y2)?;
-        d.set_item("Y3", PyArray1::from_vec(py, b.Y3.clone()))?;
-        d.set_item("Tc", b.Tc)?;
-        d.set_item("Gv", b.Gv)?;
-        d.set_item("angular_velocity_gain", b.angular_velocity_gain)?;
+        balance_items(py, &d, &sum, &b)?;
         d.set_item("y2", st.motion.W.clone())?;
         d.set_item("y3_joints", st.motion.y3_joints.clone())?;
         let units = BalanceUnits::new(y2_unit(model, &st.motion));
-        d.set_item(
-            "units",
-            to_py(py, &serde_json::to_value(&units).map_err(err)?)?,
-        )?;
-        if let Some(q1) = st.balanced_q1 {
-            d.set_item("balanced_q1", q1)?;
-        }
+        units_items(py, &d, &units, st.balanced_q1)?;
         Ok(d)
     }
+}
+
+/// The whole robot's and the balance model's entries of an `inspect` dict.
+fn balance_items(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    sum: &tiptoe_core::Summary,
+    b: &Balance,
+) -> PyResult<()> {
+    d.set_item("mass", sum.mass)?;
+    d.set_item("com", sum.com.to_vec())?;
+    d.set_item("L", b.L)?;
+    d.set_item("Ld", b.Ld)?;
+    d.set_item("Ldd", b.Ldd)?;
+    d.set_item("D", b.D)?;
+    d.set_item("Y1", b.Y1)?;
+    d.set_item("Y2", b.Y2)?;
+    d.set_item("Y3", PyArray1::from_vec(py, b.Y3.clone()))?;
+    d.set_item("Tc", b.Tc)?;
+    d.set_item("Gv", b.Gv)?;
+    d.set_item("angular_velocity_gain", b.angular_velocity_gain)
+}
+
+/// The units and the q1 of `balanced` of an `inspect` dict.
+fn units_items(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    units: &BalanceUnits,
+    balanced_q1: Option<f64>,
+) -> PyResult<()> {
+    d.set_item(
+        "units",
+        to_py(py, &serde_json::to_value(units).map_err(err)?)?,
+    )?;
+    if let Some(q1) = balanced_q1 {
+        d.set_item("balanced_q1", q1)?;
+    }
+    Ok(())
 }
 
 /// A mechanism with kinematic loops (a model file with `[[loop]]` joints), immutable.
@@ -455,30 +476,32 @@ impl PyLoopModel {
         d.set_item("C", PyArray1::from_slice(py, lws.C.as_slice()))?;
         d.set_item("G", PyArray2::from_vec2(py, &rows!(lws.G)).map_err(err)?)?;
         d.set_item("g", PyArray1::from_slice(py, lws.g.as_slice()))?;
-        d.set_item("mass", sum.mass)?;
-        d.set_item("com", sum.com.to_vec())?;
-        d.set_item("L", b.L)?;
-        d.set_item("Ld", b.Ld)?;
-        d.set_item("Ldd", b.Ldd)?;
-        d.set_item("D", b.D)?;
-        d.set_item("Y1", b.Y1)?;
-        d.set_item("Y2", b.Y2)?;
-        d.set_item("Y3", PyArray1::from_vec(py, b.Y3.clone()))?;
-        d.set_item("Tc", b.Tc)?;
-        d.set_item("Gv", b.Gv)?;
-        d.set_item("angular_velocity_gain", b.angular_velocity_gain)?;
+        balance_items(py, &d, &sum, &b)?;
         d.set_item("y2", st.motion.W.clone())?;
         d.set_item("y3_coordinates", st.motion.y3_joints.clone())?;
         let units = BalanceUnits::new(loop_y2_unit(lm, &st.motion));
-        d.set_item(
-            "units",
-            to_py(py, &serde_json::to_value(&units).map_err(err)?)?,
-        )?;
-        if let Some(q1) = st.balanced_q1 {
-            d.set_item("balanced_q1", q1)?;
-        }
+        units_items(py, &d, &units, st.balanced_q1)?;
         Ok(d)
     }
+}
+
+/// A design request from `design`'s pole, zero and motion-pole strings.
+fn request(
+    poles: &str,
+    zeros: &str,
+    motion_poles: &str,
+    filtered: bool,
+) -> PyResult<DesignRequest> {
+    Ok(DesignRequest {
+        poles: PoleSet::parse(poles).map_err(err)?,
+        zeros: if zeros.trim().is_empty() {
+            ZeroSet::none()
+        } else {
+            ZeroSet::parse(zeros).map_err(err)?
+        },
+        motion_gains: MotionGains::parse(motion_poles).map_err(err)?,
+        filtered,
+    })
 }
 
 /// The balance controller's design for a loop model at one configuration of its independent
@@ -500,16 +523,7 @@ fn design_loops<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let lm = &model.inner;
     let st = resolve_loop_state(lm, y, yd, y2, balanced)?;
-    let req = DesignRequest {
-        poles: PoleSet::parse(poles).map_err(err)?,
-        zeros: if zeros.trim().is_empty() {
-            ZeroSet::none()
-        } else {
-            ZeroSet::parse(zeros).map_err(err)?
-        },
-        motion_gains: MotionGains::parse(motion_poles).map_err(err)?,
-        filtered,
-    };
+    let req = request(poles, zeros, motion_poles, filtered)?;
     let mut b = Balance::new(st.motion.n3());
     b.update_loops(lm, &st.lws, &st.motion, &st.yd)
         .map_err(err)?;
@@ -536,16 +550,7 @@ fn design<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let m = &model.inner;
     let st = resolve_state(m, q, qd, y2, balanced)?;
-    let req = DesignRequest {
-        poles: PoleSet::parse(poles).map_err(err)?,
-        zeros: if zeros.trim().is_empty() {
-            ZeroSet::none()
-        } else {
-            ZeroSet::parse(zeros).map_err(err)?
-        },
-        motion_gains: MotionGains::parse(motion_poles).map_err(err)?,
-        filtered,
-    };
+    let req = request(poles, zeros, motion_poles, filtered)?;
     let rep = DesignReport::new(m, &st.motion, &st.q, &st.qd, &req).map_err(err)?;
     to_py(py, &rep.to_json())
 }
