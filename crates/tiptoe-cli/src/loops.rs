@@ -168,7 +168,7 @@ pub fn inspect(path: &Path, lm: LoopModel, s: &StateArgs, as_json: bool) -> Resu
         println!("ẏ  = {}", list(&r.yd));
         println!("tree joints, loops closed: q = {}", list(&lws.q));
         println!("                      q̇ = G ẏ = {}", list(&lws.qd));
-        crate::inspect::print_whole_robot(&sum, &b);
+        crate::balance_text::print_whole_robot(&sum, &b);
         println!("H = Gᵀ H_tree G over y1..y{}:", lm.dof());
         for row in rows!(lws.H) {
             println!("  {}", list(&row));
@@ -185,9 +185,9 @@ pub fn inspect(path: &Path, lm: LoopModel, s: &StateArgs, as_json: bool) -> Resu
             list(&r.motion.W),
             r.motion.y3_joints
         );
-        crate::inspect::print_balance(&b, &units, &status);
+        crate::balance_text::print_balance(&b, &units, &status);
     }
-    Ok(crate::inspect::exit_code(&status))
+    Ok(crate::balance_text::exit_code(&status))
 }
 
 /// The balance model that `tiptoe design` designs for, with the robot's name, y and y2's unit.

@@ -14,6 +14,7 @@ macro_rules! print {
 
 mod animate;
 mod atlas;
+mod balance_text;
 mod design;
 mod finite;
 mod import;

@@ -1,0 +1,65 @@
+//! The balance model's lines of `tiptoe inspect`'s text, for a tree (`inspect.rs`) and for a
+//! mechanism with kinematic loops (`loops.rs`) alike.
+#![allow(non_snake_case)]
+
+use std::process::ExitCode;
+use tiptoe_core::fmt::{g, list};
+use tiptoe_core::units::BalanceUnits;
+use tiptoe_core::{Balance, Summary};
+
+/// The whole-robot lines of `inspect`'s text: mass and CoM, the momenta, the energies.
+pub fn print_whole_robot(sum: &Summary, b: &Balance) {
+    println!(
+        "mass m = {} kg, CoM (c_x, c_y) = ({}, {}) m from the support point",
+        g(sum.mass),
+        g(sum.com[0]),
+        g(sum.com[1])
+    );
+    println!(
+        "L = {} kg m²/s, L̇ = -m g c_x = {} N m, L̈ = {} N m/s",
+        g(b.L),
+        g(b.Ld),
+        g(b.Ldd)
+    );
+    println!(
+        "kinetic energy {} J, potential energy {} J",
+        g(sum.kinetic_energy),
+        g(sum.potential_energy)
+    );
+}
+
+/// The balance model's lines of `inspect`'s text (D, then Y1, Y2, Y3, Tc, Gv and the angular
+/// velocity gain, or why they do not exist).
+pub fn print_balance(b: &Balance, units: &BalanceUnits, status: &tiptoe_core::Result<()>) {
+    println!("D  = {}   (Eq 13)", g(b.D));
+    match status {
+        Ok(()) => {
+            println!(
+                "Y1 = {} {}   Y2 = {} {}   (Eq 12)",
+                g(b.Y1),
+                units.Y1,
+                g(b.Y2),
+                units.Y2
+            );
+            if !b.Y3.is_empty() {
+                println!("Y3 = {}   (Eq 46)", list(&b.Y3));
+            }
+            println!("Tc = {} s   (Eq 17)", g(b.Tc));
+            println!("Gv = {} {}   (Eq 24)", g(b.Gv), units.Gv);
+            println!(
+                "angular velocity gain = {}   (§5.5)",
+                g(b.angular_velocity_gain)
+            );
+        }
+        Err(e) => println!("{e}"),
+    }
+}
+
+/// 0 where the balance model exists, 1 where it does not (the values printed as far as defined).
+pub fn exit_code(status: &tiptoe_core::Result<()>) -> ExitCode {
+    if status.is_ok() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
