@@ -354,7 +354,7 @@ def same_step_info_as_python_controls(ct, run):
 def test_a_loop_model_gives_the_clis_numbers_and_its_design(cli):
     lm = tiptoe.LoopModel.from_file("models/loops/four-bar.toml")
     assert (lm.dof, lm.independent, lm.dependent) == (2, [1, 2], [3, 4])
-    got = lm.inspect([0.0, 0.5], [0.1, -0.3], balanced=True)
+    got = tiptoe.inspect(lm, [0.0, 0.5], [0.1, -0.3], balanced=True)
     want = cli_json(cli, "inspect", "models/loops/four-bar.toml", "--q=0,0.5", "--qd=0.1,-0.3", "--balanced", "--json")
     for k in ("y", "q", "qd", "H", "C", "G", "g"):
         assert np.array_equal(got[k], np.asarray(want[k], dtype=float)), k

@@ -66,7 +66,7 @@ def _model(model: Union[Model, PathLike, Mapping[str, Any]]) -> Model:
 
 
 def inspect(
-    model: Union[Model, PathLike, Mapping[str, Any]],
+    model: Union[Model, LoopModel, PathLike, Mapping[str, Any]],
     q: Optional[Sequence[float]] = None,
     qd: Optional[Sequence[float]] = None,
     *,
@@ -76,13 +76,17 @@ def inspect(
     """H and C (numpy, joint 0 first, Eq 8) and the balance model (Y1, Y2, Y3, Tc, Gv, ...) at a state.
 
     Raises :class:`TiptoeError` where the balance model does not exist (e.g. the CoM below the
-    support), with the message ``tiptoe inspect`` prints.
+    support), with the message ``tiptoe inspect`` prints. A :class:`LoopModel` gives its loop-closed
+    H, C, G and g and its balance model, ``q`` and ``qd`` being its independent coordinates.
     """
+    if isinstance(model, LoopModel):
+        # a mechanism with kinematic loops: q and qd are its independent coordinates y1..ym
+        return model.inspect(_vec(q), _vec(qd), _vec(y2), balanced)
     return _model(model).inspect(_vec(q), _vec(qd), _vec(y2), balanced)
 
 
 def design(
-    model: Union[Model, PathLike, Mapping[str, Any]],
+    model: Union[Model, LoopModel, PathLike, Mapping[str, Any]],
     poles: str,
     zeros: str = "",
     q: Optional[Sequence[float]] = None,
