@@ -33,7 +33,10 @@ pub fn run(path: &Path, s: &StateArgs, d: &DesignArgs, as_json: bool) -> Result<
         motion_gains: MotionGains::parse(d.motion_poles).context("--motion-poles")?,
         filtered: !d.no_filter,
     };
-    let rep = match tiptoe_sim::bundled::load_loop_model(path) {
+    let loops = tiptoe_sim::bundled::load_loop_model(path);
+    // a loop model's configuration is given in its independent coordinates
+    let coordinates = if loops.is_some() { "y" } else { "q" };
+    let rep = match loops {
         Some(lm) => {
             let (name, y, b, unit) = crate::loops::design_balance(path, lm?, s)?;
             DesignReport::from_balance(&name, &y, b, unit, &req)
@@ -81,7 +84,7 @@ pub fn run(path: &Path, s: &StateArgs, d: &DesignArgs, as_json: bool) -> Result<
     let gn = design.gains;
 
     let y = &u.y2;
-    println!("{} at q = {}", rep.model, list(q));
+    println!("{} at {coordinates} = {}", rep.model, list(q));
     println!(
         "plant: Y1 = {} {}, Y2 = {} {}, Tc = {} s, Gv = {} {}",
         g(b.Y1),
