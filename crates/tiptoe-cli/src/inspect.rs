@@ -56,13 +56,19 @@ fn num(x: f64) -> serde_json::Value {
     }
 }
 
-pub fn run(path: &Path, s: &StateArgs, as_json: bool) -> Result<ExitCode> {
+pub fn run(path: &Path, s: &StateArgs, as_json: bool, picture: Option<&Path>) -> Result<ExitCode> {
+    crate::inspect_common::check_picture(picture)?;
     if let Some(lm) = tiptoe_sim::bundled::load_loop_model(path) {
-        return crate::loops::inspect(path, lm?, s, as_json);
+        return crate::loops::inspect(path, lm?, s, as_json, picture);
     }
     let r = resolve(path, s)?;
     let (model, q, qd) = (&r.model, &r.q, &r.qd);
     let mut ws = Workspace::new(model);
+    if let Some(file) = picture {
+        let pose = tiptoe_sim::pose::Pose::at(model, &mut ws, q);
+        let label = format!("q = {}", fmt_vec(q));
+        crate::inspect_common::draw(file, &model.name, label, pose)?;
+    }
     h_and_c(model, &mut ws, q, qd);
     let sum = summary(model, &ws);
     let mut b = Balance::new(r.motion.n3());
@@ -143,7 +149,7 @@ pub fn run(path: &Path, s: &StateArgs, as_json: bool) -> Result<ExitCode> {
         }
         println!("q  = {}", fmt_vec(q));
         println!("q̇  = {}", fmt_vec(qd));
-        crate::balance_text::print_whole_robot(&sum, &b);
+        crate::inspect_common::print_whole_robot(&sum, &b);
         println!("H (joint 0 first):");
         for row in &H {
             println!("  {}", fmt_vec(row));
@@ -155,9 +161,9 @@ pub fn run(path: &Path, s: &StateArgs, as_json: bool) -> Result<ExitCode> {
             fmt_vec(&r.motion.W),
             r.motion.y3_joints
         );
-        crate::balance_text::print_balance(&b, &units, &status);
+        crate::inspect_common::print_balance(&b, &units, &status);
     }
-    Ok(crate::balance_text::exit_code(&status))
+    Ok(crate::inspect_common::exit_code(&status))
 }
 
 fn fmt_vec(v: &[f64]) -> String {

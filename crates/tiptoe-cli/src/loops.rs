@@ -88,8 +88,21 @@ fn num(x: f64) -> serde_json::Value {
     }
 }
 
-pub fn inspect(path: &Path, lm: LoopModel, s: &StateArgs, as_json: bool) -> Result<ExitCode> {
-    let r = resolve(lm, s)?;
+pub fn inspect(
+    path: &Path,
+    lm: LoopModel,
+    s: &StateArgs,
+    as_json: bool,
+    picture: Option<&Path>,
+) -> Result<ExitCode> {
+    let mut r = resolve(lm, s)?;
+    if let Some(file) = picture {
+        // the tree drawn at the closed configuration; the workspace's kinematics stay those of q
+        let q = r.lws.q.clone();
+        let pose = tiptoe_sim::pose::Pose::at(&r.lm.tree, &mut r.lws.tree, &q);
+        let label = format!("y = {}", list(&r.y));
+        crate::inspect_common::draw(file, &r.lm.tree.name, label, pose)?;
+    }
     let (lm, lws) = (&r.lm, &r.lws);
     let sum = lm.summary(lws);
     let (b, status) = balance(&r);
@@ -168,7 +181,7 @@ pub fn inspect(path: &Path, lm: LoopModel, s: &StateArgs, as_json: bool) -> Resu
         println!("ẏ  = {}", list(&r.yd));
         println!("tree joints, loops closed: q = {}", list(&lws.q));
         println!("                      q̇ = G ẏ = {}", list(&lws.qd));
-        crate::balance_text::print_whole_robot(&sum, &b);
+        crate::inspect_common::print_whole_robot(&sum, &b);
         println!("H = Gᵀ H_tree G over y1..y{}:", lm.dof());
         for row in rows!(lws.H) {
             println!("  {}", list(&row));
@@ -185,9 +198,9 @@ pub fn inspect(path: &Path, lm: LoopModel, s: &StateArgs, as_json: bool) -> Resu
             list(&r.motion.W),
             r.motion.y3_joints
         );
-        crate::balance_text::print_balance(&b, &units, &status);
+        crate::inspect_common::print_balance(&b, &units, &status);
     }
-    Ok(crate::balance_text::exit_code(&status))
+    Ok(crate::inspect_common::exit_code(&status))
 }
 
 /// The balance model that `tiptoe design` designs for, with the robot's name, y and y2's unit.

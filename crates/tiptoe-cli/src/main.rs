@@ -14,11 +14,11 @@ macro_rules! print {
 
 mod animate;
 mod atlas;
-mod balance_text;
 mod design;
 mod finite;
 mod import;
 mod inspect;
+mod inspect_common;
 mod loops;
 mod run;
 mod stdout;
@@ -67,6 +67,10 @@ enum Command {
         /// Print one JSON object instead of the summary.
         #[arg(long)]
         json: bool,
+        /// Also draw the robot at this state into FILE (.png or .svg; written whole or not at
+        /// all): its links, joints and CoM, with the loops closed for a loop model.
+        #[arg(long, value_name = "FILE")]
+        picture: Option<PathBuf>,
     },
     /// Design the balance controller by pole placement (Eqs 30-33) and analyse the closed loop.
     Design {
@@ -281,7 +285,12 @@ fn main() -> ExitCode {
         Command::Reproduce { .. } => {}
     }
     let result = match cli.command {
-        Command::Inspect { model, state, json } => inspect::run(&model, &state, json),
+        Command::Inspect {
+            model,
+            state,
+            json,
+            picture,
+        } => inspect::run(&model, &state, json, picture.as_deref()),
         Command::Design {
             model,
             state,

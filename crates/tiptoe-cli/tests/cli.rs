@@ -544,3 +544,61 @@ fn a_loop_model_with_a_wrong_state_or_in_a_tree_only_command_gets_a_clear_error(
     );
     assert!(!dir.join("out").join("trajectory.csv").exists());
 }
+
+/// The pixels of a PNG, as 8-bit RGBA.
+fn rgba(path: &Path) -> (u32, u32, Vec<u8>) {
+    let mut decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::ALPHA);
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+#[test]
+fn inspect_draws_the_robot_at_its_state() {
+    let dir = temp_dir("picture");
+    // a folder that does not exist yet is made
+    let (a, b) = (dir.join("new/a.png"), dir.join("b.png"));
+    for (file, q) in [(&a, "--q=0,0"), (&b, "--q=0.1,0.6")] {
+        let (code, _, err) = tiptoe(&[
+            "inspect",
+            "models/loops/four-bar.toml",
+            q,
+            "--picture",
+            file.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let (pa, pb) = (rgba(&a), rgba(&b));
+    // the robot's blue ink is there, and it moved between the two states
+    let blue = |p: &[u8]| p[2] > 120 && p[0] < 100;
+    for (name, p) in [("a", &pa), ("b", &pb)] {
+        let inked = p.2.chunks_exact(4).filter(|px| blue(px)).count();
+        assert!(inked > 500, "{name}: {inked} blue pixels");
+    }
+    assert_ne!(pa.2, pb.2, "two states, one picture");
+    // SVG by its extension, a tree too; anything else is refused before a file is made
+    let svg = dir.join("tp.svg");
+    let (code, _, err) = tiptoe(&[
+        "inspect",
+        "triple-pendulum",
+        "--balanced",
+        "--q=0,0.3,-0.4",
+        "--picture",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        text.starts_with("<svg") && text.contains("triple pendulum"),
+        "{:.200}",
+        text
+    );
+    let jpg = dir.join("x.jpg");
+    let (code, _, err) = tiptoe(&["inspect", "flywheel", "--picture", jpg.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("must end in .png or .svg"), "{err}");
+    assert!(!jpg.exists());
+}

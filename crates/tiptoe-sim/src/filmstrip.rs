@@ -123,6 +123,17 @@ pub fn largest_size(frames: usize) -> (u32, u32) {
 
 /// The film strip of `frames` (each a time in s and the robot's pose then), titled `title`.
 pub fn film_strip(title: &str, frames: &[(f64, Pose)]) -> Figure {
+    let times: Vec<f64> = frames.iter().map(|(t, _)| *t).collect();
+    let labelled: Vec<(String, Pose)> = stamps(&times)
+        .into_iter()
+        .zip(frames.iter().map(|(_, p)| p.clone()))
+        .collect();
+    labelled_strip(title, &labelled)
+}
+
+/// The strip of `frames`, each a pose with the label written under it (a time, a configuration),
+/// titled `title`: [`film_strip`] with labels of the caller's.
+pub fn labelled_strip(title: &str, frames: &[(String, Pose)]) -> Figure {
     let n = frames.len().max(1);
     let ext: Vec<[f64; 4]> = frames.iter().map(|(_, p)| extent(p)).collect();
     let width = |e: &[f64; 4]| e[1] - e[0];
@@ -191,13 +202,12 @@ pub fn film_strip(title: &str, frames: &[(f64, Pose)]) -> Figure {
             .with_color(Color::Rgb(170, 155, 140))
             .with_style(LineStyle::Solid),
     );
-    let times: Vec<f64> = frames.iter().map(|(t, _)| *t).collect();
-    for (k, ((_, pose), stamp)) in frames.iter().zip(stamps(&times)).enumerate() {
+    for (k, (label, pose)) in frames.iter().enumerate() {
         let dx = k as f64 * spacing - pose.support[0];
         for s in pose_series(pose, dx) {
             panel = panel.with_series(s);
         }
-        panel = panel.with_note(k as f64 * spacing, ground_y - 9.0 / scale, stamp);
+        panel = panel.with_note(k as f64 * spacing, ground_y - 9.0 / scale, label.clone());
     }
     let bar_x = last
         + ext

@@ -1,11 +1,15 @@
-//! The balance model's lines of `tiptoe inspect`'s text, for a tree (`inspect.rs`) and for a
-//! mechanism with kinematic loops (`loops.rs`) alike.
+//! What `tiptoe inspect` prints and draws for a tree (`inspect.rs`) and for a mechanism with
+//! kinematic loops (`loops.rs`) alike: the balance model's lines of its text, and `--picture`.
 #![allow(non_snake_case)]
 
+use anyhow::{bail, Context, Result};
+use std::path::Path;
 use std::process::ExitCode;
 use tiptoe_core::fmt::{g, list};
 use tiptoe_core::units::BalanceUnits;
 use tiptoe_core::{Balance, Summary};
+use tiptoe_sim::filmstrip::labelled_strip;
+use tiptoe_sim::pose::Pose;
 
 /// The whole-robot lines of `inspect`'s text: mass and CoM, the momenta, the energies.
 pub fn print_whole_robot(sum: &Summary, b: &Balance) {
@@ -62,4 +66,47 @@ pub fn exit_code(status: &tiptoe_core::Result<()>) -> ExitCode {
     } else {
         ExitCode::from(1)
     }
+}
+
+/// `--picture`: checks that `file` ends in `.png` or `.svg` (before anything is computed).
+pub fn check_picture(file: Option<&Path>) -> Result<()> {
+    if let Some(f) = file {
+        if picture_kind(f).is_none() {
+            bail!(
+                "--picture {}: the file must end in .png or .svg",
+                f.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+fn picture_kind(f: &Path) -> Option<&'static str> {
+    match f.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("png") => Some("png"),
+        Some(e) if e.eq_ignore_ascii_case("svg") => Some("svg"),
+        _ => None,
+    }
+}
+
+/// `--picture`: the robot's `pose`, titled `title` and labelled `label` (its configuration), into
+/// `file` (PNG or SVG by its extension), written whole or not at all.
+pub fn draw(file: &Path, title: &str, label: String, pose: Pose) -> Result<()> {
+    // its folder made as `--out` folders are
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| {
+            format!(
+                "--picture {}: cannot make {}",
+                file.display(),
+                dir.display()
+            )
+        })?;
+    }
+    let fig = labelled_strip(title, &[(label, pose)]);
+    let (png, svg) = match picture_kind(file) {
+        Some("png") => (Some(file), None),
+        _ => (None, Some(file)),
+    };
+    tiptoe_sim::plot::render_to(&fig, png, svg)
+        .with_context(|| format!("--picture {}", file.display()))
 }
