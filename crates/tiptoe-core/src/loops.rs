@@ -21,7 +21,9 @@
 //! about the support point (q1) or sliding it (the fictitious joint 0) moves no dependent joint. G's
 //! columns 0 and 1 are then unit vectors, and rows 0 and 1 of H_y are rows 0 and 1 of H times G. The
 //! balance model of §3 and §6 follows from those two rows as for a tree ([`Balance::update_loops`]),
-//! with y2..ym as the actuated joints, and the CoM, L and L̇ = -m g c_x of the tree at (q, q̇).
+//! with y2..ym as the actuated joints, and the CoM, L and L̇ = -m g c_x of the tree at (q, q̇). This is
+//! the paper's appendix in other words: p_i = s_iᵀ h_ν(i) holds for a joint in no kinematic loop, and
+//! joints 0 and 1 are in none.
 //!
 //! ## Assembly
 //! A model's q = 0 is its assembled configuration: every loop must close there (within [`CLOSURE_TOL`]
@@ -255,14 +257,19 @@ impl LoopModel {
 
     /// The loop-closed dynamics at (y, ẏ): closes the loops by Newton's method from the last closure in
     /// `lws` (or q = 0), then fills `lws` (q, q̇, K, k, G, g, H, C, F and the tree's workspace). Errors
-    /// where the loops cannot close at y or the dependent joints cannot follow (a singular K_z).
+    /// where the loops cannot close at y or the dependent joints cannot follow (a singular K_z); the
+    /// last closure is then left in `lws.q`, to start the next call from.
     pub fn at(&self, lws: &mut LoopWorkspace, y: &[f64], yd: &[f64]) -> Result<()> {
         self.check("LoopModel::at", y, yd)?;
+        let last = lws.q.clone();
         for (&j, &v) in self.independent.iter().zip(y) {
             lws.q[j - 1] = v;
         }
-        self.newton(lws, y)?;
-        self.fill(lws, yd)
+        let closed = self.newton(lws, y).and_then(|()| self.fill(lws, yd));
+        if closed.is_err() {
+            lws.q.copy_from_slice(&last);
+        }
+        closed
     }
 
     /// As [`LoopModel::at`], walking from q = 0 to y in steps of at most 0.05 rad (or m) per

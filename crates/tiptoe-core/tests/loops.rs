@@ -526,6 +526,11 @@ fn bad_states_of_a_loop_model_are_refused() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("loop closure at y"), "{e}");
-    // and the workspace is left able to go on
+    // and the workspace is left able to go on, from the last closure where `at` fails
     lm.assemble(&mut lws, &[0.0, 0.2], &[0.0, 0.0]).unwrap();
+    let before = lws.q.clone();
+    lm.at(&mut lws, &[0.0, limit - 0.3], &[0.0, 0.0])
+        .unwrap_err();
+    assert_eq!(lws.q, before);
+    lm.at(&mut lws, &[0.0, 0.25], &[0.0, 0.0]).unwrap();
 }
