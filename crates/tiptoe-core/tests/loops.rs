@@ -534,3 +534,27 @@ fn bad_states_of_a_loop_model_are_refused() {
     assert_eq!(lws.q, before);
     lm.at(&mut lws, &[0.0, 0.25], &[0.0, 0.0]).unwrap();
 }
+
+#[test]
+fn a_loop_model_reads_the_same_from_json() {
+    let value: toml::Value = toml::from_str(PARALLELOGRAM).unwrap();
+    let json = serde_json::to_string(&value).unwrap();
+    let (a, b) = (
+        LoopModel::from_toml_str(PARALLELOGRAM, "p.toml").unwrap(),
+        LoopModel::from_json_str(&json, "p.json").unwrap(),
+    );
+    assert_eq!((a.loops, a.dependent), (b.loops, b.dependent));
+    assert!(
+        LoopModel::text_has_loops(&json, true) && LoopModel::text_has_loops(PARALLELOGRAM, false)
+    );
+    // a key given twice is refused in JSON too
+    let twice = json.replacen(
+        "\"bodies\":",
+        "\"bodies\":[\"leg\",\"torso\"],\"bodies\":",
+        1,
+    );
+    let e = LoopModel::from_json_str(&twice, "p.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`bodies` is given twice"), "{e}");
+}
