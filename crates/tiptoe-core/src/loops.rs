@@ -33,6 +33,7 @@
 #![allow(non_snake_case)]
 
 use crate::balance::{Balance, BalanceMotion};
+use crate::balance_torques::{Demand, Eq49};
 use crate::error::{Error, Result};
 use crate::kinematics::{point_world, position_kinematics, summary, velocity_kinematics, Summary};
 use crate::model::Model;
@@ -111,6 +112,10 @@ pub struct LoopWorkspace {
     /// Rows 0 and 1 of H times G, column j as the force Σ_i F_i G_ij (index 0 is joint 0), for the
     /// balance model ([`Balance::update_loops`]).
     pub F: Vec<Force>,
+    /// The bias of the fictitious joint 0 (the horizontal ground force at q̈ = 0, N), C_0 + H_0· g:
+    /// with row 0 of H_y (`s_0ᵀ F`) the horizontal row of the loop-closed equation of motion, which
+    /// Eq 49 ([`LoopModel::eq49`]) reads.
+    pub C0: f64,
     /// Bias accelerations of the bodies (q̈ = 0), world coordinates.
     bias: Vec<Motion>,
 }
@@ -353,6 +358,58 @@ impl LoopModel {
         Ok(chol.solve(&rhs))
     }
 
+    /// Eq 49 on the loop-closed equation of motion: ÿ1 and ÿ2 from its rows 0 and 1 for the
+    /// [`Demand`] (L⃛ and ÿ3; τ0 = -L⃛/g, τ1 = 0), then the motors' torques τ2..τm into `tau`
+    /// (N m or N) as rows 2..m of H_y ÿ + C_y. Call after [`LoopModel::at`] and
+    /// [`Balance::update_loops`] at the same state with `motion`, with `b.D ≠ 0` (otherwise the
+    /// accelerations are not finite). `ydd` receives ÿ1..ÿm, the accelerations the law plans.
+    /// The same equations as [`crate::balance_torques::eq49`] on a tree's whole H.
+    #[allow(clippy::too_many_arguments)]
+    pub fn eq49(
+        &self,
+        lws: &LoopWorkspace,
+        motion: &BalanceMotion,
+        b: &Balance,
+        demand: &Demand,
+        ydd: &mut [f64],
+        tau: &mut [f64],
+    ) -> Result<Eq49> {
+        let m = self.dof();
+        if ydd.len() != m || tau.len() != m - 1 || demand.y3dd.len() != motion.n3() {
+            return Err(Error::InvalidState {
+                what: "LoopModel::eq49".into(),
+                reason: format!(
+                    "ÿ has {}, τ {} and ÿ3 {} entries; expected {m}, {} and {} for this loop model \
+                     and motion",
+                    ydd.len(),
+                    tau.len(),
+                    demand.y3dd.len(),
+                    m - 1,
+                    motion.n3()
+                ),
+            });
+        }
+        let Demand { Lddd, y3dd } = *demand;
+        // [H01 H02; H11 H12] [ÿ1; ÿ2] = [-L⃛/g - C0 - H03 ÿ3; -C1 - H13 ÿ3] (Cramer, det D)
+        let (mut r0, mut r1) = (-Lddd / self.tree.gravity - lws.C0, -lws.C[0]);
+        for ((h03, h13), y3dd) in b.H03.iter().zip(&b.H13).zip(y3dd) {
+            r0 -= h03 * y3dd;
+            r1 -= h13 * y3dd;
+        }
+        let y1dd = (r0 * b.H12 - b.H02 * r1) / b.D;
+        let y2dd = (b.H01 * r1 - b.H11 * r0) / b.D;
+        ydd[0] = y1dd;
+        motion.qa_from_y2_y3(y2dd, y3dd, &mut ydd[1..]);
+        for (k, t) in tau.iter_mut().enumerate() {
+            let mut v = lws.C[k + 1];
+            for (j, a) in ydd.iter().enumerate() {
+                v += lws.H[(k + 1, j)] * a;
+            }
+            *t = v;
+        }
+        Ok(Eq49 { q1dd: y1dd, y2dd })
+    }
+
     fn check(&self, function: &str, y: &[f64], yd: &[f64]) -> Result<()> {
         let m = self.dof();
         for (what, v) in [("y", y), ("yd", yd)] {
@@ -587,6 +644,7 @@ impl LoopModel {
             }
         }
         lws.C = lws.G.transpose() * (C + H * &lws.g);
+        lws.C0 = lws.tree.C[0] + (lws.tree.H.view((0, 1), (1, n)) * &lws.g)[0];
         // F_y (joint 0 and the columns of G): momentum per unit ẏ_j
         lws.F[0] = lws.tree.F[0];
         for c in 0..m {
@@ -834,6 +892,7 @@ impl LoopWorkspace {
             H: DMatrix::zeros(m, m),
             C: DVector::zeros(m),
             F: vec![Force::default(); m + 1],
+            C0: 0.0,
             bias: vec![Motion::ZERO; n + 1],
         }
     }

@@ -558,3 +558,154 @@ fn a_loop_model_reads_the_same_from_json() {
         .to_string();
     assert!(e.contains("`bodies` is given twice"), "{e}");
 }
+
+/// The paper's four-term law (Eq 27) and Eq 49 on the loop-closed dynamics, with the gains designed
+/// from the loop balance model at the start: the rates of (y, ẏ) and the torque.
+fn closed_loop_rates(
+    lm: &LoopModel,
+    lws: &mut LoopWorkspace,
+    x: &[f64],
+    gains: &tiptoe_core::design::BalanceGains,
+    u: f64,
+) -> (Vec<f64>, f64) {
+    use tiptoe_core::balance_torques::Demand;
+    let m = lm.dof();
+    lm.at(lws, &x[..m], &x[m..]).unwrap();
+    let motion = lm.balance_motion(&[1.0]).unwrap();
+    let mut b = Balance::new(0);
+    b.update_loops(lm, lws, &motion, &x[m..]).unwrap();
+    let Lddd = gains.kdd * b.Ldd + gains.kd * b.Ld + gains.kL * b.L + gains.kq * (x[1] - u);
+    let (mut planned, mut tau) = (vec![0.0; m], vec![0.0; m - 1]);
+    let demand = Demand { Lddd, y3dd: &[] };
+    lm.eq49(lws, &motion, &b, &demand, &mut planned, &mut tau)
+        .unwrap();
+    // the robot does what Eq 49 planned under the torque it computed
+    let ydd = lm.forward_dynamics(lws, &tau).unwrap();
+    for (a, p) in ydd.iter().zip(&planned) {
+        assert!(
+            (a - p).abs() < 1e-9 * (1.0 + p.abs()),
+            "ÿ {ydd} against Eq 49's {planned:?}"
+        );
+    }
+    (
+        x[m..].iter().copied().chain(ydd.iter().copied()).collect(),
+        tau[0],
+    )
+}
+
+#[test]
+fn the_design_from_the_loop_balance_model_gives_the_designed_response_on_the_loop_dynamics() {
+    // a small step of u at a balanced configuration: the nonlinear loop mechanism under the law
+    // follows the linear closed loop of the design (Eq 29) to within 2 % of the step; a balance
+    // model that were wrong (a wrong Y1 or Y2) would place the true poles elsewhere
+    use tiptoe_core::design::{Design, LinearPlant, PoleSet, ZeroSet};
+    use tiptoe_core::state_space::StateSpace;
+    for (file, y2) in [("parallelogram.toml", 0.0), ("four-bar.toml", 0.5)] {
+        let lm = bundled(file);
+        let mut lws = LoopWorkspace::new(&lm);
+        let y1 = lm.balanced_y1(&mut lws, &[0.0, y2]).unwrap();
+        lm.assemble(&mut lws, &[y1, y2], &[0.0, 0.0]).unwrap();
+        let motion = lm.balance_motion(&[1.0]).unwrap();
+        let mut b = Balance::new(0);
+        b.update_loops(&lm, &lws, &motion, &[0.0, 0.0]).unwrap();
+        assert!(b.cx.abs() < 1e-12, "{file}: balanced");
+        let poles = PoleSet::parse("-1/Tc,-20,-20,-20").unwrap();
+        let design = Design::new_unfiltered(
+            &poles,
+            &ZeroSet::none(),
+            &LinearPlant::with_Tc(b.Y1, b.Y2, b.Tc),
+        )
+        .unwrap();
+        let ss = StateSpace::closed_loop(&design.gains, b.Y1, b.Y2, "rad");
+        let step = 0.01;
+        let (u, h) = (y2 + step, 2e-4);
+        let mut x = vec![y1, y2, 0.0, 0.0];
+        let mut z = DVector::<f64>::zeros(4); // the linear closed loop's [L̈, L̇, L, y2 - y2(0)]
+        let lin = |z: &DVector<f64>| &ss.A * z + &ss.B * step;
+        let mut worst: f64 = 0.0;
+        for k in 0..7500 {
+            // RK4 of both
+            let (k1, _) = closed_loop_rates(&lm, &mut lws, &x, &design.gains, u);
+            let x2: Vec<f64> = x.iter().zip(&k1).map(|(a, d)| a + 0.5 * h * d).collect();
+            let (k2, _) = closed_loop_rates(&lm, &mut lws, &x2, &design.gains, u);
+            let x3: Vec<f64> = x.iter().zip(&k2).map(|(a, d)| a + 0.5 * h * d).collect();
+            let (k3, _) = closed_loop_rates(&lm, &mut lws, &x3, &design.gains, u);
+            let x4: Vec<f64> = x.iter().zip(&k3).map(|(a, d)| a + h * d).collect();
+            let (k4, _) = closed_loop_rates(&lm, &mut lws, &x4, &design.gains, u);
+            for i in 0..4 {
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            let (l1, l2) = (lin(&z), lin(&(&z + &lin(&z) * (0.5 * h))));
+            let l3 = lin(&(&z + &l2 * (0.5 * h)));
+            let l4 = lin(&(&z + &l3 * h));
+            z += (l1 + l2 * 2.0 + l3 * 2.0 + l4) * (h / 6.0);
+            let linear = (&ss.C * &z)[0];
+            worst = worst.max((x[1] - y2 - linear).abs());
+            if k == 7499 {
+                assert!(
+                    (x[1] - u).abs() < 0.01 * step,
+                    "{file}: y2 settles at u: {} against {u}",
+                    x[1]
+                );
+            }
+        }
+        assert!(
+            worst < 0.02 * step,
+            "{file}: y2 off the designed response by {worst:e} rad"
+        );
+        eprintln!(
+            "{file}: largest gap from the designed response {worst:.2e} rad for a {step} rad step"
+        );
+    }
+}
+
+#[test]
+fn eq49_on_a_loop_model_realises_the_demanded_rate_of_change_of_ldd_and_y3() {
+    // at a fast state, the torques of Eq 49 for a random demand (L⃛, ÿ3) make the robot's L̈ change
+    // at L⃛ (central difference of L̈ along the motion they cause) and its y3 accelerate at ÿ3
+    use tiptoe_core::balance_torques::Demand;
+    for (name, lm) in models() {
+        let m = lm.dof();
+        let mut lws = LoopWorkspace::new(&lm);
+        let mut w = vec![0.0; m - 1];
+        w[0] = 1.0;
+        let motion = lm.balance_motion(&w).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let y: Vec<f64> = (0..m).map(|_| rng.random_range(-0.1..0.1)).collect();
+        let yd: Vec<f64> = (0..m).map(|_| rng.random_range(-2.0..2.0)).collect();
+        lm.assemble(&mut lws, &y, &yd).unwrap();
+        let mut b = Balance::new(motion.n3());
+        // Y1, Y2 and Eq 49 need D ≠ 0 only, not Tc
+        let _ = b.update_loops(&lm, &lws, &motion, &yd);
+        let Lddd = rng.random_range(-5.0..5.0);
+        let y3dd: Vec<f64> = (0..motion.n3())
+            .map(|_| rng.random_range(-3.0..3.0))
+            .collect();
+        let (mut planned, mut tau) = (vec![0.0; m], vec![0.0; m - 1]);
+        let demand = Demand { Lddd, y3dd: &y3dd };
+        lm.eq49(&lws, &motion, &b, &demand, &mut planned, &mut tau)
+            .unwrap();
+        let ydd = lm.forward_dynamics(&lws, &tau).unwrap();
+        for (&j, a) in motion.y3_joints.iter().zip(&y3dd) {
+            assert!(
+                (ydd[j - 1] - a).abs() < 1e-9 * (1.0 + a.abs()),
+                "{name}: ÿ3"
+            );
+        }
+        let h = 1e-6;
+        let Ldd = |sign: f64, lws: &mut LoopWorkspace| {
+            let ys: Vec<f64> = (0..m).map(|i| y[i] + sign * h * yd[i]).collect();
+            let yds: Vec<f64> = (0..m).map(|i| yd[i] + sign * h * ydd[i]).collect();
+            lm.at(lws, &ys, &yds).unwrap();
+            let mut bb = Balance::new(motion.n3());
+            let _ = bb.update_loops(&lm, lws, &motion, &yds);
+            bb.Ldd
+        };
+        let rate = (Ldd(1.0, &mut lws) - Ldd(-1.0, &mut lws)) / (2.0 * h);
+        let scale = lm.tree.total_mass() * 9.81 * 10.0;
+        assert!(
+            (rate - Lddd).abs() < 1e-6 * scale,
+            "{name}: dL̈/dt = {rate} against the demanded L⃛ {Lddd}"
+        );
+    }
+}
