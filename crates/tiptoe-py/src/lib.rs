@@ -447,6 +447,47 @@ impl PyLoopModel {
         Ok(PyArray1::from_slice(py, ydd.as_slice()))
     }
 
+    /// The paper's balance torques on the loop-closed dynamics (Eq 49) at (y, ẏ) for the balance
+    /// law's `Lddd` (L⃛, N m/s²) and the motion law's `y3dd` (ÿ3): a dict with `tau` (the motors'
+    /// torques on y2..ym) and `ydd` (the accelerations they give), as numpy arrays, and `q1dd`,
+    /// `y2dd`. With the gains of `tiptoe.design(model, ...)`, the four-term law
+    /// L⃛ = kdd L̈ + kd L̇ + kL L + kq (y2 - u) on `inspect`'s L, Ld, Ldd balances the mechanism in a
+    /// robot loop written in Python.
+    #[pyo3(signature = (y, yd, Lddd, y3dd = None, y2 = None))]
+    fn eq49<'py>(
+        &self,
+        py: Python<'py>,
+        y: Vec<f64>,
+        yd: Vec<f64>,
+        Lddd: f64,
+        y3dd: Option<Vec<f64>>,
+        y2: Option<Vec<f64>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let lm = &self.inner;
+        let st = resolve_loop_state(lm, Some(y), Some(yd), y2, false)?;
+        let mut b = Balance::new(st.motion.n3());
+        // Eq 49 needs D ≠ 0, not a real Tc: a robot below its support has torques too
+        match b.update_loops(lm, &st.lws, &st.motion, &st.yd) {
+            Ok(())
+            | Err(tiptoe_core::Error::Unbalanceable {
+                cause: tiptoe_core::Unbalanceable::CoMNotAbove { .. },
+            }) => {}
+            Err(e) => return Err(err(e)),
+        }
+        let y3dd = y3dd.unwrap_or_else(|| vec![0.0; st.motion.n3()]);
+        let demand = tiptoe_core::Demand { Lddd, y3dd: &y3dd };
+        let (mut ydd, mut tau) = (vec![0.0; lm.dof()], vec![0.0; lm.dof() - 1]);
+        let s = lm
+            .eq49(&st.lws, &st.motion, &b, &demand, &mut ydd, &mut tau)
+            .map_err(err)?;
+        let d = PyDict::new(py);
+        d.set_item("tau", PyArray1::from_vec(py, tau))?;
+        d.set_item("ydd", PyArray1::from_vec(py, ydd))?;
+        d.set_item("q1dd", s.q1dd)?;
+        d.set_item("y2dd", s.y2dd)?;
+        Ok(d)
+    }
+
     /// The loop-closed equation of motion and the balance model at a state (as `tiptoe inspect
     /// --json` on a loop model): y, yd, q, qd, H, C, G, g as numpy arrays, and the balance model.
     #[pyo3(signature = (y = None, yd = None, y2 = None, balanced = false))]

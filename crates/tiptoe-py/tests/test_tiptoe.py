@@ -388,3 +388,23 @@ def test_loop_model_errors_are_python_exceptions_with_the_clis_message(cli):
         lm.inspect([0.0, float("nan")])
     with pytest.raises(ValueError, match="has 2 entries, expected 1"):
         lm.forward_dynamics(np.zeros(2), np.zeros(2), np.zeros(2))
+
+
+def test_a_loop_mechanism_balances_in_a_python_robot_loop():
+    # the four-term law (Eq 27) with the designed gains, Eq 49 on the loop-closed dynamics, and the
+    # loop model's forward dynamics as the robot: a step of the hip settles at the command
+    lm = tiptoe.LoopModel.from_file("models/loops/parallelogram.toml")
+    d = tiptoe.design(lm, POLES)
+    kdd, kd, kL, kq = d["kdd"], d["kd"], d["kL"], d["kq"]
+    y, yd, u, h = np.zeros(2), np.zeros(2), 0.05, 1e-3
+    for _ in range(1500):
+        s = lm.inspect(y, yd)
+        Lddd = kdd * s["Ldd"] + kd * s["Ld"] + kL * s["L"] + kq * (y[1] - u)
+        out = lm.eq49(y, yd, Lddd)
+        ydd = lm.forward_dynamics(y, yd, out["tau"])
+        assert np.allclose(ydd, out["ydd"], atol=1e-9)
+        yd = yd + h * ydd  # semi-implicit Euler
+        y = y + h * yd
+    assert abs(y[1] - u) < 1e-3 and abs(lm.inspect(y, yd)["com"][0]) < 1e-3
+    with pytest.raises(tiptoe.TiptoeError, match="expected 2"):
+        lm.eq49([0.0, 0.0, 0.0], [0.0, 0.0], 0.0)

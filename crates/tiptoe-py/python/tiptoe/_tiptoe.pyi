@@ -78,6 +78,15 @@ class LoopModel:
         tau: npt.NDArray[np.float64],
     ) -> npt.NDArray[np.float64]:
         """ÿ1..ÿm from H_y ÿ + C_y = τ_y, τ = the motors' torques on y2..ym."""
+    def eq49(
+        self,
+        y: Sequence[float],
+        yd: Sequence[float],
+        Lddd: float,
+        y3dd: Optional[Sequence[float]] = None,
+        y2: Optional[Sequence[float]] = None,
+    ) -> dict[str, Any]:
+        """Eq 49 on the loop-closed dynamics: ``tau`` (motors, y2..ym) and ``ydd`` for L⃛ and ÿ3."""
     def inspect(
         self,
         y: Optional[Sequence[float]] = None,
