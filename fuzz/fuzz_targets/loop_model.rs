@@ -18,11 +18,7 @@ fn exercise(lm: &LoopModel, seed: &[u8]) {
     for state in [&zero, &y] {
         if lm.assemble(&mut lws, state, &zero).is_ok() {
             let _ = lm.at(&mut lws, state, state);
-            if let Ok(motion) = lm.balance_motion(&{
-                let mut w = vec![0.0; m - 1];
-                w[0] = 1.0;
-                w
-            }) {
+            if let Ok(motion) = lm.default_motion() {
                 let mut b = Balance::new(motion.n3());
                 let _ = b.update_loops(lm, &lws, &motion, state);
             }

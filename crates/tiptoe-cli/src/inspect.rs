@@ -172,63 +172,29 @@ fn fmt_vec(v: &[f64]) -> String {
 
 /// Name, unit and meaning of every key of `inspect --json`.
 fn columns(u: &BalanceUnits) -> serde_json::Value {
-    let c = |name: &str, unit: &str, meaning: &str| json!({"name": name, "unit": unit, "meaning": meaning});
-    json!([
+    use crate::inspect_common::{balance_columns, column as c, robot_columns};
+    let mut v = vec![
         c("model", "", "the robot's name"),
         c("q", "rad or m per joint", "joint positions q1..qn"),
         c("qd", "rad/s or m/s per joint", "joint velocities q̇1..q̇n"),
         c(
             "H",
             "kg·m², kg·m or kg by joint pair",
-            "joint-space inertia matrix with the fictitious joint 0 first (Eq 8)"
+            "joint-space inertia matrix with the fictitious joint 0 first (Eq 8)",
         ),
         c(
             "C",
             "N·m or N per joint",
-            "bias forces (gravity, Coriolis, centrifugal), joint 0 first (Eq 8)"
+            "bias forces (gravity, Coriolis, centrifugal), joint 0 first (Eq 8)",
         ),
-        c("mass", "kg", "total mass m"),
-        c(
-            "com",
-            "m",
-            "centre of mass (cx, cy) relative to the support point"
-        ),
-        c("com_velocity", "m/s", "velocity of the centre of mass"),
-        c(
-            "L",
-            "N·m·s",
-            "angular momentum about the support point (Eq 4)"
-        ),
-        c("Ld", "N·m", "L̇ = -m g cx (Eq 5)"),
-        c("Ldd", "N·m/s", "L̈"),
-        c("linear_momentum", "kg·m/s", "linear momentum (x, y)"),
-        c("kinetic_energy", "J", "kinetic energy"),
-        c("potential_energy", "J", "potential energy"),
-        c(
-            "y2",
-            "per joint: [q_k]/[y2]",
-            "the balance motion W over q2..qn"
-        ),
-        c("y3_joints", "", "joint numbers of the y3 coordinates"),
-        c("D", "kg²·m²·(m or rad per y2)", "Eq 13"),
-        c("Y1", &u.Y1, "plant gain (Eq 12)"),
-        c("Y2", &u.Y2, "plant gain (Eq 12)"),
-        c("E", "", "the coefficients E of the y3 coupling (Eq 46)"),
-        c("Y3", "[y2]/[y3] per y3", "the y3 disturbance gains (Eq 46)"),
-        c("Tc", "s", "toppling time constant (Eq 17)"),
-        c("Gv", &u.Gv, "linear velocity gain (Eq 24)"),
-        c("angular_velocity_gain", "rad/[y2]", "Δq̇1/Δẏ2 (§5.5)"),
-        c("balanced_q1", "rad", "q1 chosen by --balanced"),
-        c("units", "", "the units of this balance model"),
-        c(
-            "error",
-            "",
-            "why the balance model is undefined, when it is"
-        ),
-        c(
-            "columns",
-            "",
-            "this description: name, unit and meaning of every key"
-        ),
-    ])
+    ];
+    v.extend(robot_columns());
+    v.push(c(
+        "y2",
+        "per joint: [q_k]/[y2]",
+        "the balance motion W over q2..qn",
+    ));
+    v.push(c("y3_joints", "", "joint numbers of the y3 coordinates"));
+    v.extend(balance_columns(u));
+    serde_json::Value::Array(v)
 }

@@ -3,6 +3,7 @@
 #![allow(non_snake_case)]
 
 use anyhow::{bail, Context, Result};
+use serde_json::{json, Value};
 use std::path::Path;
 use std::process::ExitCode;
 use tiptoe_core::fmt::{g, list};
@@ -109,4 +110,61 @@ pub fn draw(file: &Path, title: &str, label: String, pose: Pose) -> Result<()> {
     };
     tiptoe_sim::plot::render_to(&fig, png, svg)
         .with_context(|| format!("--picture {}", file.display()))
+}
+
+/// One entry of `inspect --json`'s `columns`.
+pub fn column(name: &str, unit: &str, meaning: &str) -> Value {
+    json!({"name": name, "unit": unit, "meaning": meaning})
+}
+
+/// The `columns` entries of the whole robot's keys, a tree's or a loop model's alike.
+pub fn robot_columns() -> Vec<Value> {
+    let c = column;
+    vec![
+        c("mass", "kg", "total mass m"),
+        c(
+            "com",
+            "m",
+            "centre of mass (cx, cy) relative to the support point",
+        ),
+        c("com_velocity", "m/s", "velocity of the centre of mass"),
+        c(
+            "L",
+            "N·m·s",
+            "angular momentum about the support point (Eq 4)",
+        ),
+        c("Ld", "N·m", "L̇ = -m g cx (Eq 5)"),
+        c("Ldd", "N·m/s", "L̈"),
+        c("linear_momentum", "kg·m/s", "linear momentum (x, y)"),
+        c("kinetic_energy", "J", "kinetic energy"),
+        c("potential_energy", "J", "potential energy"),
+    ]
+}
+
+/// The `columns` entries of the balance model's keys and of the closing ones (`balanced_q1`,
+/// `units`, `error`, `columns`), with the units `u` of this balance joint.
+pub fn balance_columns(u: &BalanceUnits) -> Vec<Value> {
+    let c = column;
+    vec![
+        c("D", "kg²·m²·(m or rad per y2)", "Eq 13"),
+        c("Y1", &u.Y1, "plant gain (Eq 12)"),
+        c("Y2", &u.Y2, "plant gain (Eq 12)"),
+        c("E", "", "the coefficients E of the y3 coupling (Eq 46)"),
+        c("Y3", "[y2]/[y3] per y3", "the y3 disturbance gains (Eq 46)"),
+        c("Tc", "s", "toppling time constant (Eq 17)"),
+        c("Gv", &u.Gv, "linear velocity gain (Eq 24)"),
+        c("angular_velocity_gain", "rad/[y2]", "Δq̇1/Δẏ2 (§5.5)"),
+        c("balanced_q1", "rad", "q1 chosen by --balanced"),
+        c("units", "", "the units of this balance model"),
+        c(
+            "error",
+            "",
+            "why the balance model is undefined, when it is",
+        ),
+        c(
+            "columns",
+            "",
+            "this description: name, unit and meaning of every key",
+        ),
+    ]
 }

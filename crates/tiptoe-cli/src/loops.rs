@@ -25,7 +25,7 @@ pub struct Resolved {
 pub fn resolve(lm: LoopModel, s: &StateArgs) -> Result<Resolved> {
     let m = lm.dof();
     let names = lm.independent_names().join(", ");
-    let mut y = s.q.clone().unwrap_or_else(|| vec![0.0; m]);
+    let y = s.q.clone().unwrap_or_else(|| vec![0.0; m]);
     let yd = s.qd.clone().unwrap_or_else(|| vec![0.0; m]);
     for (flag, v) in [("--q", &y), ("--qd", &yd)] {
         if v.len() != m {
@@ -39,20 +39,9 @@ pub fn resolve(lm: LoopModel, s: &StateArgs) -> Result<Resolved> {
     }
     let motion = match &s.y2 {
         Some(w) => lm.balance_motion(w)?,
-        None => {
-            let mut w = vec![0.0; m - 1];
-            w[0] = 1.0;
-            lm.balance_motion(&w)?
-        }
+        None => lm.default_motion()?,
     };
-    let mut lws = LoopWorkspace::new(&lm);
-    let mut bq1 = None;
-    if s.balanced {
-        let q1 = lm.balanced_y1(&mut lws, &y)?;
-        y[0] = q1;
-        bq1 = Some(q1);
-    }
-    lm.assemble(&mut lws, &y, &yd)?;
+    let (lws, y, bq1) = lm.closed_at(&y, &yd, s.balanced)?;
     Ok(Resolved {
         lm,
         lws,
@@ -74,8 +63,8 @@ pub fn balance(r: &Resolved) -> (Balance, tiptoe_core::Result<()>) {
 /// A matrix's rows (nalgebra stores by column).
 macro_rules! rows {
     ($m:expr) => {
-        (0..$m.nrows())
-            .map(|i| (0..$m.ncols()).map(|j| $m[(i, j)]).collect::<Vec<f64>>())
+        $m.row_iter()
+            .map(|r| r.iter().copied().collect::<Vec<f64>>())
             .collect::<Vec<_>>()
     };
 }
@@ -134,14 +123,15 @@ pub fn inspect(
             "G": rows!(lws.G), "g": lws.g.as_slice(),
             "mass": sum.mass, "com": sum.com, "com_velocity": sum.com_velocity,
             "L": b.L, "Ld": b.Ld, "Ldd": b.Ldd,
+            "linear_momentum": sum.linear_momentum,
             "kinetic_energy": sum.kinetic_energy, "potential_energy": sum.potential_energy,
             "y2": r.motion.W, "y3_coordinates": r.motion.y3_joints,
             "D": num(b.D), "Y1": num(b.Y1), "Y2": num(b.Y2),
-            "Y3": b.Y3.iter().map(|&x| num(x)).collect::<Vec<_>>(),
+            "E": b.E, "Y3": b.Y3.iter().map(|&x| num(x)).collect::<Vec<_>>(),
             "Tc": num(b.Tc), "Gv": num(b.Gv),
             "angular_velocity_gain": num(b.angular_velocity_gain),
             "units": serde_json::to_value(&units)?,
-            "columns": columns(),
+            "columns": columns(&units),
         });
         if let Some(q1) = r.balanced_q1 {
             out["balanced_q1"] = json!(q1);
@@ -217,85 +207,57 @@ pub fn design_balance(
 }
 
 /// Name, unit and meaning of every key of `inspect --json` on a loop model.
-fn columns() -> serde_json::Value {
-    let c = |name: &str, unit: &str, meaning: &str| json!({"name": name, "unit": unit, "meaning": meaning});
-    json!([
+fn columns(u: &BalanceUnits) -> serde_json::Value {
+    use crate::inspect_common::{balance_columns, column as c, robot_columns};
+    let mut v = vec![
         c("model", "", "the robot's name"),
         c("loops", "", "the loop joints' names"),
         c(
             "independent",
             "",
-            "tree joint numbers of the independent coordinates y1..ym"
+            "tree joint numbers of the independent coordinates y1..ym",
         ),
         c(
             "dependent",
             "",
-            "tree joint numbers of the joints the loops move"
+            "tree joint numbers of the joints the loops move",
         ),
         c(
             "y",
             "rad or m per coordinate",
-            "independent coordinates y1..ym"
+            "independent coordinates y1..ym",
         ),
         c("yd", "rad/s or m/s per coordinate", "their velocities"),
         c(
             "q",
             "rad or m per joint",
-            "the tree's joint positions with the loops closed"
+            "the tree's joint positions with the loops closed",
         ),
         c(
             "qd",
             "rad/s or m/s per joint",
-            "the tree's joint velocities G ẏ"
+            "the tree's joint velocities G ẏ",
         ),
         c(
             "H",
             "kg·m², kg·m or kg",
-            "loop-closed inertia matrix Gᵀ H G over y1..ym"
+            "loop-closed inertia matrix Gᵀ H G over y1..ym",
         ),
         c("C", "N·m or N", "loop-closed bias Gᵀ (C + H g) over y1..ym"),
         c("G", "", "q̇ = G ẏ, rows q1..qn, columns y1..ym"),
         c("g", "rad/s² or m/s² per joint", "q̈ = G ÿ + g"),
-        c("mass", "kg", "total mass m"),
-        c(
-            "com",
-            "m",
-            "centre of mass (cx, cy) relative to the support point"
-        ),
-        c("com_velocity", "m/s", "velocity of the centre of mass"),
-        c(
-            "L",
-            "N·m·s",
-            "angular momentum about the support point (Eq 4)"
-        ),
-        c("Ld", "N·m", "L̇ = -m g cx (Eq 5)"),
-        c("Ldd", "N·m/s", "L̈"),
-        c("kinetic_energy", "J", "kinetic energy"),
-        c("potential_energy", "J", "potential energy"),
-        c(
-            "y2",
-            "per coordinate: [y_k]/[y2]",
-            "the balance motion W over y2..ym"
-        ),
-        c(
-            "y3_coordinates",
-            "",
-            "numbers of the y3 coordinates among y2..ym"
-        ),
-        c("D", "", "Eq 13"),
-        c("Y1", "see units", "plant gain (Eq 12)"),
-        c("Y2", "see units", "plant gain (Eq 12)"),
-        c("Y3", "[y2]/[y3] per y3", "the y3 disturbance gains (Eq 46)"),
-        c("Tc", "s", "toppling time constant (Eq 17)"),
-        c("Gv", "see units", "linear velocity gain (Eq 24)"),
-        c("angular_velocity_gain", "rad/[y2]", "§5.5"),
-        c("balanced_q1", "rad", "y1 chosen by --balanced"),
-        c("units", "", "the units of this balance model"),
-        c(
-            "error",
-            "",
-            "why the balance model is undefined, when it is"
-        ),
-        c("columns", "", "this description"),
-    ])
+    ];
+    v.extend(robot_columns());
+    v.push(c(
+        "y2",
+        "per coordinate: [y_k]/[y2]",
+        "the balance motion W over y2..ym",
+    ));
+    v.push(c(
+        "y3_coordinates",
+        "",
+        "numbers of the y3 coordinates among y2..ym",
+    ));
+    v.extend(balance_columns(u));
+    serde_json::Value::Array(v)
 }

@@ -95,11 +95,16 @@ impl BalanceMotion {
 
     /// The default: y2 = q2, y3 = (q3, ..., qn).
     pub fn default_for(model: &Model) -> Result<BalanceMotion> {
-        let mut w = vec![0.0; model.dof().saturating_sub(1)];
+        BalanceMotion::default_over(model.dof(), &model.source, &model.name)
+    }
+
+    /// [`BalanceMotion::default_for`] a robot of n coordinates (see [`BalanceMotion::over`]).
+    pub(crate) fn default_over(n: usize, source: &str, name: &str) -> Result<BalanceMotion> {
+        let mut w = vec![0.0; n.saturating_sub(1)];
         if let Some(first) = w.first_mut() {
             *first = 1.0;
         }
-        BalanceMotion::new(model, &w)
+        BalanceMotion::over(n, source, name, &w)
     }
 
     /// Number of y3 coordinates (n - 2).

@@ -252,6 +252,12 @@ impl LoopModel {
         BalanceMotion::over(self.dof(), &self.tree.source, &self.tree.name, W)
     }
 
+    /// The default balance motion: y2 = the first actuated independent coordinate, y3 = the others
+    /// (as [`BalanceMotion::default_for`] a tree).
+    pub fn default_motion(&self) -> Result<BalanceMotion> {
+        BalanceMotion::default_over(self.dof(), &self.tree.source, &self.tree.name)
+    }
+
     /// The names of the independent coordinates' bodies, y1..ym.
     pub fn independent_names(&self) -> Vec<&str> {
         self.independent
@@ -325,6 +331,28 @@ impl LoopModel {
         }
         self.assemble(lws, &y0, &vec![0.0; y0.len()])?;
         crate::balance::balanced_q1(&self.tree, &mut lws.tree, &lws.q)
+    }
+
+    /// A new workspace holding the mechanism closed at (y, ẏ) from q = 0 ([`LoopModel::assemble`]),
+    /// with y1 first replaced by [`LoopModel::balanced_y1`] when `balanced`; and the y it holds,
+    /// and that y1 when it was chosen. What `tiptoe inspect` and Python's `LoopModel.inspect` start
+    /// from.
+    pub fn closed_at(
+        &self,
+        y: &[f64],
+        yd: &[f64],
+        balanced: bool,
+    ) -> Result<(LoopWorkspace, Vec<f64>, Option<f64>)> {
+        let mut lws = LoopWorkspace::new(self);
+        let mut y = y.to_vec();
+        let mut chosen = None;
+        if balanced {
+            let y1 = self.balanced_y1(&mut lws, &y)?;
+            y[0] = y1;
+            chosen = Some(y1);
+        }
+        self.assemble(&mut lws, &y, yd)?;
+        Ok((lws, y, chosen))
     }
 
     /// The tree's mass, CoM, momenta and energies at the state of the last [`LoopModel::at`].

@@ -306,9 +306,7 @@ fn the_loop_balance_model_obeys_its_plant_equation_along_a_driven_motion() {
     for (name, lm) in models() {
         let m = lm.dof();
         let mut lws = LoopWorkspace::new(&lm);
-        let mut w = vec![0.0; m - 1];
-        w[0] = 1.0;
-        let motion = lm.balance_motion(&w).unwrap();
+        let motion = lm.default_motion().unwrap();
         let mut b = Balance::new(motion.n3());
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut x: Vec<f64> = (0..m).map(|_| rng.random_range(-0.05..0.05)).collect();
@@ -667,9 +665,7 @@ fn eq49_on_a_loop_model_realises_the_demanded_rate_of_change_of_ldd_and_y3() {
     for (name, lm) in models() {
         let m = lm.dof();
         let mut lws = LoopWorkspace::new(&lm);
-        let mut w = vec![0.0; m - 1];
-        w[0] = 1.0;
-        let motion = lm.balance_motion(&w).unwrap();
+        let motion = lm.default_motion().unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let y: Vec<f64> = (0..m).map(|_| rng.random_range(-0.1..0.1)).collect();
         let yd: Vec<f64> = (0..m).map(|_| rng.random_range(-2.0..2.0)).collect();

@@ -314,25 +314,14 @@ fn resolve_loop_state(
     balanced: bool,
 ) -> PyResult<LoopState> {
     let m = lm.dof();
-    let mut y = y.unwrap_or_else(|| vec![0.0; m]);
+    let y = y.unwrap_or_else(|| vec![0.0; m]);
     let yd = yd.unwrap_or_else(|| vec![0.0; m]);
-    let w = y2.unwrap_or_else(|| {
-        let mut w = vec![0.0; m - 1];
-        w[0] = 1.0;
-        w
-    });
-    let motion = lm.balance_motion(&w).map_err(err)?;
-    let mut lws = LoopWorkspace::new(lm);
-    let mut bq1 = None;
-    if balanced {
-        if y.len() != m {
-            return Err(err(format!("y: has {} entries, expected {m}", y.len())));
-        }
-        let q1 = lm.balanced_y1(&mut lws, &y).map_err(err)?;
-        y[0] = q1;
-        bq1 = Some(q1);
+    let motion = match y2 {
+        Some(w) => lm.balance_motion(&w),
+        None => lm.default_motion(),
     }
-    lm.assemble(&mut lws, &y, &yd).map_err(err)?;
+    .map_err(err)?;
+    let (lws, y, bq1) = lm.closed_at(&y, &yd, balanced).map_err(err)?;
     Ok(LoopState {
         lws,
         y,
@@ -345,8 +334,8 @@ fn resolve_loop_state(
 /// A matrix's rows (nalgebra stores by column).
 macro_rules! rows {
     ($m:expr) => {
-        (0..$m.nrows())
-            .map(|i| (0..$m.ncols()).map(|j| $m[(i, j)]).collect::<Vec<f64>>())
+        $m.row_iter()
+            .map(|r| r.iter().copied().collect::<Vec<f64>>())
             .collect::<Vec<_>>()
     };
 }
